@@ -1,0 +1,5 @@
+import sys
+
+from ringseg.cli import main
+
+sys.exit(main())

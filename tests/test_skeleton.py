@@ -1,0 +1,67 @@
+"""The skeleton: error base, atomic writes, labels, the CLI's error contract."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from ringseg.atomic import write_json, write_with
+from ringseg.cli import main
+from ringseg.errors import LabelsError, MissingArmError, RingsegError
+from ringseg.labels import labels_path_for, read_labels, write_labels
+from ringseg.model import ArmTrace, Segment, Trace
+
+
+def test_error_names_where_and_what():
+    e = LabelsError("run.labels.json: segments[0].end", "expected end > start")
+    assert isinstance(e, RingsegError)
+    assert str(e) == "run.labels.json: segments[0].end: expected end > start"
+
+
+def test_atomic_write_leaves_nothing_on_failure(tmp_path):
+    target = tmp_path / "out.json"
+    target.write_text("user data")
+
+    def boom(tmp):
+        tmp.write_text("half")
+        raise ValueError("writer failed")
+
+    with pytest.raises(ValueError):
+        write_with(target, boom)
+    assert target.read_text() == "user data"
+    assert [p.name for p in tmp_path.iterdir()] == ["out.json"]
+    write_json(target, {"a": 1})
+    assert json.loads(target.read_text()) == {"a": 1}
+
+
+def test_labels_round_trip_and_bad_fields(tmp_path):
+    segs = [Segment(1.2, 2.35, "PSM1", "move_ring", "ring", "red"), Segment(2.35, 3.0, "PSM1", "grasp", "ring", "red")]
+    p = tmp_path / "run.labels.json"
+    write_labels(p, segs)
+    assert read_labels(p) == tuple(segs)
+    assert labels_path_for(tmp_path / "run.bag") == p
+    bad = {"segments": [{"start": 1.0, "end": 2.0, "arm": "PSM1", "action": "fly"}]}
+    p.write_text(json.dumps(bad))
+    with pytest.raises(LabelsError, match=r"segments\[0\]\.action: expected one of move_ring"):
+        read_labels(p)
+    bad["segments"][0].update(action="grasp", end=0.5)
+    p.write_text(json.dumps(bad))
+    with pytest.raises(LabelsError, match=r"segments\[0\]\.end: expected end > start"):
+        read_labels(p)
+
+
+def test_signature_reports_missing_arm_instead_of_zero_filling():
+    t = np.arange(5) * 0.01
+    arm = ArmTrace("PSM2", joints=np.zeros((5, 6)), jaw=None, position=np.ones((5, 3)),
+                   orientation=np.tile([0, 0, 0, 1.0], (5, 1)))
+    tr = Trace(time=t, arms={"PSM2": arm})
+    with pytest.raises(MissingArmError, match="PSM1_x"):
+        tr.signature()
+    sig = tr.signature(allow_missing=True)
+    assert np.isnan(sig.values[:, :8]).all() and np.isnan(sig.values[:, 15]).all()
+    assert np.allclose(sig.values[:, 8:11], 1.0)
+    assert "PSM2_jaw" in sig.missing and "PSM1_x" in sig.missing
+
+
