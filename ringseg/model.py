@@ -300,3 +300,39 @@ class ObjectPoses:
 def peg_color(peg_id: str) -> str:
     """Colour of a peg id: ``"grey2" -> "grey"``, ``"red" -> "red"``."""
     return peg_id.rstrip("0123456789")
+
+
+@dataclass(frozen=True)
+class CameraIntrinsics:
+    """Pinhole intrinsics of a colour (and aligned depth) stream, OpenCV convention, pixels."""
+
+    width: int
+    height: int
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+
+    def matrix(self) -> np.ndarray:
+        """The 3x3 camera matrix K."""
+        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+
+
+@dataclass(frozen=True)
+class RGBDFrame:
+    """One colour frame with aligned metric depth.
+
+    Attributes:
+        time: stamp in seconds on the trace's clock.
+        rgb: (h, w, 3) uint8, RGB order.
+        depth_m: (h, w) float32 depth along the optical axis in metres; 0 or NaN where unknown.
+        intrinsics: :class:`CameraIntrinsics` of both images.
+        board_from_camera: (4, 4) pose of the camera (OpenCV axes: x right, y down, z forward) in
+            the board frame, or None when not calibrated.
+    """
+
+    time: float
+    rgb: np.ndarray
+    depth_m: np.ndarray
+    intrinsics: CameraIntrinsics
+    board_from_camera: np.ndarray | None = None
