@@ -1,0 +1,160 @@
+"""Reader of the authors' pre-cut segments (``coeffs.npy`` + ``fluents.txt``, see ../shared/data/README.md).
+
+``coeffs.npy``: (N, 96) floats, per feature 6 polynomial coefficients, highest degree first, already
+arm-ordered (an idle arm is zeros). ``fluents.txt``: blocks ``TIMESTEP i``, one per segment, each
+listing the atoms holding at the segment's start and, last, the segment's true action.
+
+The atoms are translated into ``docs/conventions.md`` tuples: ``placed(ring,C1,peg,C2)`` ->
+``("on", C1, peg)``, ``at(psm1,center)`` -> ``("at_center", "PSM1")``, arms upper-cased, the
+authors' grey pegs ``white1..white4`` -> ``grey0..grey3``.
+
+The segments carry no times. Two things the classifier needs are derived from the coefficients:
+
+- **f3**: feature j "changes" when a non-constant coefficient exceeds ``coef_tolerance`` in
+  absolute value (the polynomial is not flat);
+- **duration** (for the label-free short/long split): the fitted polynomials stay inside the
+  normalised range over the fitted interval and diverge soon after, so the estimate is the first
+  time (s, 0.05 s steps up to 60 s) at which any feature leaves its start value by more than
+  ``divergence`` normalised units. Only the *order* of these estimates matters for the split.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ringseg.errors import InputFileError
+from ringseg.features import SegmentFeatures, f2_from_atoms
+
+_ATOM = re.compile(r"^([a-z_]+)\(([^()]*)\)$")
+_ACTION_HEADS = {"move", "grasp", "extract", "release"}
+
+
+@dataclass(frozen=True)
+class AuthorsSegments:
+    """The segments of one execution in the authors' format.
+
+    Attributes:
+        folder: where they were read from.
+        coeffs: (N, 16, 6) polynomial coefficients, highest degree first.
+        atoms: N frozensets of fluent atoms holding at each segment's start.
+        actions: N action ids (:data:`ringseg.model.ACTIONS`).
+        arms: N arm names of the action (``"PSM1"``/``"PSM2"``).
+        raw_actions: N action terms as written (``move(psm1,ring,yellow)``).
+    """
+
+    folder: Path
+    coeffs: np.ndarray
+    atoms: tuple[frozenset, ...]
+    actions: tuple[str, ...]
+    arms: tuple[str, ...]
+    raw_actions: tuple[str, ...]
+
+    def __len__(self) -> int:
+        return len(self.actions)
+
+
+def _peg(pid: str) -> str:
+    m = re.fullmatch(r"white(\d+)", pid)
+    return f"grey{int(m.group(1)) - 1}" if m else pid
+
+
+def parse_atom(text: str, where: str) -> tuple:
+    """One atom of ``fluents.txt`` -> a conventions tuple; :class:`InputFileError` otherwise."""
+    m = _ATOM.match(text.strip())
+    if not m:
+        raise InputFileError(where, f"expected an atom like at(psm1,ring,red), got {text!r}")
+    head, args = m.group(1), [a.strip() for a in m.group(2).split(",")]
+    arm = args[0].upper() if args else ""
+    if head == "closed_gripper" and len(args) == 1:
+        return ("closed_gripper", arm)
+    if head == "at" and args[1:] == ["center"]:
+        return ("at_center", arm)
+    if head in ("at", "in_hand", "reachable") and len(args) == 3 and args[1] in ("ring", "peg"):
+        return (head, arm, args[1], _peg(args[2]) if args[1] == "peg" else args[2])
+    if head == "placed" and len(args) == 4 and args[0] == "ring" and args[2] == "peg":
+        return ("on", args[1], _peg(args[3]))
+    raise InputFileError(where, f"unknown fluent atom {text!r}")
+
+
+def parse_action(text: str, where: str) -> tuple[str, str]:
+    """An action term -> (action id, arm): ``move(psm1,ring,red)`` -> ``("move_ring", "PSM1")``."""
+    m = _ATOM.match(text.strip())
+    if not m or m.group(1) not in _ACTION_HEADS:
+        raise InputFileError(where, f"expected the segment's action (move/grasp/extract/release) as "
+                             f"the block's last line, got {text!r}")
+    head, args = m.group(1), [a.strip() for a in m.group(2).split(",")]
+    arm = args[0].upper()
+    if head == "move":
+        if len(args) < 2 or args[1] not in ("ring", "peg", "center"):
+            raise InputFileError(where, f"move needs ring, peg or center as its object, got {text!r}")
+        return f"move_{args[1]}", arm
+    return head, arm
+
+
+def read_authors_segments(folder: str | Path) -> AuthorsSegments:
+    """Read ``folder/coeffs.npy`` and ``folder/fluents.txt``; errors name the file and line."""
+    folder = Path(folder)
+    cpath, fpath = folder / "coeffs.npy", folder / "fluents.txt"
+    for p in (cpath, fpath):
+        if not p.is_file():
+            raise InputFileError(p, "missing: a folder of pre-cut segments needs coeffs.npy and fluents.txt")
+    try:
+        coeffs = np.load(cpath, allow_pickle=False)
+    except (ValueError, OSError) as exc:
+        raise InputFileError(cpath, f"not a numpy array file ({exc})") from None
+    if coeffs.ndim != 2 or coeffs.shape[1] != 96 or not np.issubdtype(coeffs.dtype, np.floating):
+        raise InputFileError(cpath, f"expected a float array (segments x 96), got {coeffs.dtype} {coeffs.shape}")
+    if not np.isfinite(coeffs).all():
+        raise InputFileError(cpath, "holds NaN or infinite coefficients")
+    blocks: list[list[tuple[int, str]]] = []
+    for lineno, line in enumerate(fpath.read_text(encoding="utf-8").splitlines(), 1):
+        line = line.strip()
+        if not line:
+            continue
+        if line.startswith("TIMESTEP"):
+            blocks.append([])
+        elif not blocks:
+            raise InputFileError(f"{fpath}:{lineno}", "expected a TIMESTEP line first")
+        else:
+            blocks[-1].append((lineno, line))
+    if len(blocks) != len(coeffs):
+        raise InputFileError(fpath, f"{len(blocks)} TIMESTEP blocks but coeffs.npy has {len(coeffs)} segments")
+    atoms, actions, arms, raw = [], [], [], []
+    for i, block in enumerate(blocks):
+        if not block:
+            raise InputFileError(fpath, f"TIMESTEP block {i + 1} is empty (its last line must be the action)")
+        lineno, last = block[-1]
+        action, arm = parse_action(last, f"{fpath}:{lineno}")
+        atoms.append(frozenset(parse_atom(t, f"{fpath}:{n}") for n, t in block[:-1]))
+        actions.append(action)
+        arms.append(arm)
+        raw.append(last)
+    return AuthorsSegments(folder, coeffs.reshape(-1, 16, 6), tuple(atoms), tuple(actions), tuple(arms), tuple(raw))
+
+
+def estimate_durations(coeffs: np.ndarray, divergence: float = 2.0, step_s: float = 0.05,
+                       horizon_s: float = 60.0) -> np.ndarray:
+    """(N,) seconds: where each segment's polynomials first leave their start by ``divergence``."""
+    t = np.arange(step_s, horizon_s + step_s / 2, step_s)
+    powers = t[:, None] ** np.arange(coeffs.shape[2] - 1, -1, -1)[None, :]  # (T, 6) highest first
+    out = np.full(len(coeffs), horizon_s)
+    for i, c in enumerate(coeffs):
+        values = powers @ c.T  # (T, 16)
+        off = np.abs(values - c[:, -1][None, :]).max(axis=1) > divergence
+        if off.any():
+            out[i] = t[int(np.argmax(off))]
+    return out
+
+
+def authors_features(segs: AuthorsSegments, coef_tolerance: float = 1e-3) -> SegmentFeatures:
+    """f1 = the stored coefficients, f2 from the atoms, f3 from non-flat polynomials, durations estimated."""
+    coeffs = segs.coeffs
+    f3 = (np.abs(coeffs[:, :, :-1]) > coef_tolerance).any(axis=2)
+    f2 = np.array([f2_from_atoms(a) for a in segs.atoms])
+    acting = f3.reshape(-1, 2, 8).any(axis=2)
+    return SegmentFeatures(f1=coeffs.reshape(len(coeffs), -1).copy(), f2=f2, f3=f3,
+                           duration=estimate_durations(coeffs), acting=acting)

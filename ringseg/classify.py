@@ -1,0 +1,230 @@
+"""Action classification on a precomputed :class:`ringseg.distance.Distances` (scikit-learn style).
+
+Two estimators, both ``fit(distances, short, ...)`` with learned attributes ending in ``_``:
+
+- :class:`PrototypeClassifier` — the authors' reading of the paper's "k-NN": one seed segment per
+  action (the first occurrence of each action in a reference execution; **the only labels used**);
+  every segment goes to its nearest seed; each class's retrieved list is its members sorted by
+  distance to the seed, at most ``k`` long (k = occurrences of the most frequent action).
+- :class:`UnsupervisedClassifier` — no labels at all: average-linkage clustering of the same
+  distance matrix (``AgglomerativeClustering(metric="precomputed")``), separately for short and
+  long segments; each cluster's prototype is its medoid. Clusters get names only at evaluation
+  (:func:`match_clusters`, the best one-to-one matching to the true actions).
+
+Short segments are compared on [f2, f3] only, long ones on [f1, f2, f3] (the paper's best
+setting); which segments are short is decided from their durations without labels
+(:func:`split_short`). ``features="f1"`` gives the Despinoy-style baseline: f1 alone, no split.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+from sklearn.cluster import AgglomerativeClustering
+
+from ringseg.distance import Distances
+from ringseg.errors import ParameterError
+from ringseg.model import SHORT_ACTIONS
+
+
+def split_short(durations: np.ndarray, method: str | float = "otsu") -> np.ndarray:
+    """(N,) Booleans: which segments are short, decided without labels.
+
+    ``"otsu"``: the threshold on log-duration that maximises the between-group variance (two
+    groups, as the paper's gripper/extract vs move actions); a number: a fixed threshold in s;
+    ``"none"``: no segment is short. NaN durations count as long.
+    """
+    d = np.asarray(durations, dtype=float)
+    if method == "none":
+        return np.zeros(len(d), dtype=bool)
+    if not isinstance(method, str):
+        return np.nan_to_num(d, nan=np.inf) < float(method)
+    if method != "otsu":
+        raise ParameterError("split", f"expected 'otsu', 'none' or a threshold in s, got {method!r}")
+    return np.nan_to_num(d, nan=np.inf) < otsu_threshold(d)
+
+
+def otsu_threshold(durations: np.ndarray) -> float:
+    """The duration (s) splitting ``durations`` into two groups of maximal between-group variance
+    of log-duration (the geometric midpoint of the best gap); inf when fewer than 2 distinct values."""
+    d = np.sort(np.asarray(durations, dtype=float)[np.isfinite(durations)])
+    d = d[d > 0]
+    if len(np.unique(d)) < 2:
+        return float("inf")
+    x = np.log(d)
+    best, thr = -1.0, float("inf")
+    for i in range(1, len(x)):
+        if x[i] == x[i - 1]:
+            continue
+        a, b = x[:i], x[i:]
+        score = len(a) * len(b) * (a.mean() - b.mean()) ** 2
+        if score > best:
+            best, thr = score, float(np.exp((x[i - 1] + x[i]) / 2))
+    return thr
+
+
+def _kinds(features: str, short: np.ndarray) -> tuple[str, str]:
+    if features == "f1":
+        return "kinematic", "kinematic"
+    if features == "f1f2f3":
+        return "mixed", "boolean"
+    raise ParameterError("features", f"expected 'f1f2f3' or 'f1', got {features!r}")
+
+
+def _rankings(labels: np.ndarray, dist: np.ndarray, k: int | None, prune: bool) -> dict:
+    out: dict = {}
+    for c in dict.fromkeys(labels.tolist()):
+        idx = np.flatnonzero(labels == c)
+        idx = idx[np.argsort(dist[idx], kind="stable")]
+        if prune and len(idx) > 1:
+            idx = idx[dist[idx] <= dist[idx].mean()]
+        out[c] = idx[:k] if k else idx
+    return out
+
+
+class PrototypeClassifier:
+    """Nearest-seed classification (the authors' reading of the paper's k-NN).
+
+    Args:
+        k: retrieved list length per class (None: all members); the paper's k is the number of
+            occurrences of the most frequent action.
+        features: ``"f1f2f3"`` (ours: mixed for long, [f2, f3] for short) or ``"f1"`` (baseline).
+        short_classes: classes whose seeds are compared on the short distance.
+        prune_below_mean: drop from a retrieved list the members farther than the list's mean
+            distance (the authors' later code); off by default.
+    """
+
+    def __init__(self, k: int | None = None, features: str = "f1f2f3",
+                 short_classes: Sequence[str] = tuple(sorted(SHORT_ACTIONS)), prune_below_mean: bool = False):
+        self.k = k
+        self.features = features
+        self.short_classes = short_classes
+        self.prune_below_mean = prune_below_mean
+
+    def fit(self, distances: Distances, short: np.ndarray, seeds: Mapping[str, int]) -> "PrototypeClassifier":
+        """Assign each of the N segments to its nearest seed (``seeds``: class -> segment index)."""
+        n = len(distances.euclidean)
+        if not seeds:
+            raise ParameterError("seeds", "prototype mode needs at least one seed segment")
+        bad = [c for c, i in seeds.items() if not 0 <= i < n]
+        if bad:
+            raise ParameterError("seeds", f"seed index out of range for {', '.join(map(str, bad))}")
+        long_kind, short_kind = _kinds(self.features, np.asarray(short))
+        short = np.asarray(short, dtype=bool) if self.features != "f1" else np.zeros(n, dtype=bool)
+        classes = list(seeds)
+        seed_idx = np.array([seeds[c] for c in classes])
+        is_short_class = np.array([c in set(self.short_classes) for c in classes])
+        d_long, d_short = distances.of_kind(long_kind), distances.of_kind(short_kind)
+        labels = np.empty(n, dtype=object)
+        dist = np.zeros(n)
+        for i in range(n):
+            group = is_short_class == bool(short[i])
+            if self.features == "f1" or not group.any():
+                group = np.ones(len(classes), dtype=bool)
+            d = (d_short if short[i] else d_long)[i, seed_idx]
+            d = np.where(group, d, np.inf)
+            j = int(np.argmin(d))
+            labels[i], dist[i] = classes[j], d[j]
+        self.classes_ = classes
+        self.prototypes_ = dict(seeds)
+        self.labels_ = labels
+        self.distance_ = dist
+        self.short_ = short
+        self.ranking_ = _rankings(labels, dist, self.k, self.prune_below_mean)
+        return self
+
+
+class UnsupervisedClassifier:
+    """Average-linkage clustering on the precomputed distance; medoids as prototypes; no labels.
+
+    Args:
+        n_clusters_long, n_clusters_short: clusters for long and short segments (ring transfer: 3
+            and 3). With no short segments (or ``features="f1"``), ``n_clusters_long +
+            n_clusters_short`` clusters of all segments.
+        features: ``"f1f2f3"`` or ``"f1"`` (baseline).
+        linkage: scikit-learn linkage (``"average"``, ``"complete"``, ``"single"``).
+    """
+
+    def __init__(self, n_clusters_long: int = 3, n_clusters_short: int = 3, features: str = "f1f2f3",
+                 linkage: str = "average"):
+        self.n_clusters_long = n_clusters_long
+        self.n_clusters_short = n_clusters_short
+        self.features = features
+        self.linkage = linkage
+
+    def fit(self, distances: Distances, short: np.ndarray) -> "UnsupervisedClassifier":
+        n = len(distances.euclidean)
+        long_kind, short_kind = _kinds(self.features, np.asarray(short))
+        short = np.asarray(short, dtype=bool) if self.features != "f1" else np.zeros(n, dtype=bool)
+        if self.n_clusters_long < 1 or self.n_clusters_short < 0:
+            raise ParameterError("n_clusters", "expected at least one long cluster and >= 0 short ones")
+        groups = [(~short, long_kind, self.n_clusters_long), (short, short_kind, self.n_clusters_short)]
+        if not short.any():
+            groups = [(~short, long_kind, self.n_clusters_long + self.n_clusters_short)]
+        labels = np.full(n, -1, dtype=int)
+        dist = np.zeros(n)
+        medoids: dict[int, int] = {}
+        next_id = 0
+        for mask, kind, n_cl in groups:
+            idx = np.flatnonzero(mask)
+            if len(idx) == 0 or n_cl == 0:
+                continue
+            D = distances.of_kind(kind)[np.ix_(idx, idx)]
+            n_cl = min(n_cl, len(idx))
+            if n_cl == 1:
+                sub = np.zeros(len(idx), dtype=int)
+            else:
+                sub = AgglomerativeClustering(n_clusters=n_cl, metric="precomputed",
+                                              linkage=self.linkage).fit_predict(D)
+            for c in range(n_cl):
+                members = np.flatnonzero(sub == c)
+                m = members[int(np.argmin(D[np.ix_(members, members)].sum(axis=1)))]
+                labels[idx[members]] = next_id
+                dist[idx[members]] = D[members, m]
+                medoids[next_id] = int(idx[m])
+                next_id += 1
+        self.labels_ = labels
+        self.distance_ = dist
+        self.medoids_ = medoids
+        self.short_ = short
+        self.ranking_ = _rankings(labels, dist, None, False)
+        return self
+
+
+def match_clusters(clusters: np.ndarray, truth: Sequence[str]) -> dict[int, str]:
+    """Best one-to-one naming of cluster ids by true actions (Hungarian on the contingency table).
+
+    Clusters left without a partner keep the name ``"cluster<id>"``.
+    """
+    cl = sorted(set(np.asarray(clusters).tolist()))
+    names = sorted(set(truth))
+    table = np.zeros((len(cl), len(names)))
+    for c, t in zip(clusters, truth):
+        table[cl.index(c), names.index(t)] += 1
+    rows, cols = linear_sum_assignment(-table)
+    out = {c: f"cluster{c}" for c in cl}
+    for r, c in zip(rows, cols):
+        out[cl[r]] = names[c]
+    return out
+
+
+def reference_seeds(labels: Sequence[str], execution: Sequence[int], reference: int = 0,
+                    classes: Sequence[str] | None = None) -> dict[str, int]:
+    """The prototype seeds: the first occurrence of each class in execution ``reference``.
+
+    A class absent from the reference execution takes its first occurrence in the dataset.
+    ``labels``: the true class of each segment (only the seeds' are used); ``execution``: the
+    execution index of each segment.
+    """
+    labels = list(labels)
+    execution = list(execution)
+    classes = list(classes) if classes is not None else list(dict.fromkeys(labels))
+    seeds: dict[str, int] = {}
+    for c in classes:
+        in_ref = [i for i, (lab, e) in enumerate(zip(labels, execution)) if lab == c and e == reference]
+        anywhere = [i for i, lab in enumerate(labels) if lab == c]
+        if in_ref or anywhere:
+            seeds[c] = (in_ref or anywhere)[0]
+    return seeds

@@ -1,0 +1,188 @@
+"""Per-segment features of the paper (Section II-C): f1 (polynomials), f2 (fluents), f3 (what changes).
+
+Layout of the 16 signature columns: arm slot 1 x y z qx qy qz qw jaw, then arm slot 2 the same.
+
+- **f1** (96 reals): per feature, the degree-5 least-squares polynomial of the segment's normalised,
+  low-passed values against time in seconds from the segment's start, coefficients highest degree
+  first (the authors' ``coeffs.npy`` layout), 16 x 6 flattened feature-major. Arm invariance: an
+  arm that does not move over the segment gets zeros; if only slot 2 moves, it is put first.
+- **f2** (12 Booleans): the 6 fluent kinds ``at_ring, at_peg, in_hand, on, closed_gripper,
+  at_center`` x 2 slots, colours ignored, ``reachable`` dropped. The paper's rule ("if a fluent holds
+  only for one arm, then the first entry is set to true, regardless of the specific arm") makes the
+  two slots of a kind a count: [0,0], [1,0] or [1,1]. ``on(ring, peg)`` names no arm; it fills the
+  slots the same way from the number of rings on pegs: none [0,0], one [1,0], two or more [1,1].
+- **f3** (16 Booleans): feature j changes between the segment's start and end by more than
+  ``f3_tolerance`` times its range over the whole trace (and is not idle), arm-ordered like f1.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.polynomial import polynomial as P
+
+from ringseg.errors import ParameterError
+from ringseg.fluents import atom_kind
+
+#: The f2 fluent kinds in order (``reachable`` is dropped, as in the paper).
+F2_KINDS: tuple[str, ...] = ("at_ring", "at_peg", "in_hand", "on", "closed_gripper", "at_center")
+
+N_FEATURES = 16
+ARM_WIDTH = 8
+
+
+@dataclass(frozen=True)
+class FeatureParams:
+    """Parameters of f1 and f3.
+
+    Attributes:
+        degree: polynomial degree of f1 (paper: 5, giving 6 coefficients per feature).
+        f3_tolerance: a feature "changes" over a segment when |end - start| exceeds this fraction of
+            its range over the trace (paper silent; 0.05).
+    """
+
+    degree: int = 5
+    f3_tolerance: float = 0.05
+
+    def check(self) -> None:
+        if not 0 <= self.degree <= 10:
+            raise ParameterError("degree", f"expected 0..10, got {self.degree}")
+        if not 0.0 <= self.f3_tolerance < 1.0:
+            raise ParameterError("f3_tolerance", f"expected 0 <= tol < 1, got {self.f3_tolerance}")
+
+
+@dataclass(frozen=True)
+class SegmentFeatures:
+    """Features of N segments (rows).
+
+    Attributes:
+        f1: (N, 16 * (degree + 1)) reals.
+        f2: (N, 12) Booleans.
+        f3: (N, 16) Booleans.
+        duration: (N,) seconds (NaN when unknown).
+        acting: (N, 2) Booleans, whether arm slot 1 / slot 2 of the signature moves (not reordered).
+    """
+
+    f1: np.ndarray
+    f2: np.ndarray
+    f3: np.ndarray
+    duration: np.ndarray
+    acting: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.f1)
+
+    @property
+    def booleans(self) -> np.ndarray:
+        """(N, 28) the Boolean part [f2, f3]."""
+        return np.hstack([self.f2, self.f3]).astype(bool)
+
+    @staticmethod
+    def concatenate(parts: Sequence["SegmentFeatures"]) -> "SegmentFeatures":
+        """Stack the segments of several executions (in order)."""
+        if not parts:
+            raise ParameterError("features", "no segments to stack")
+        return SegmentFeatures(*(np.concatenate([getattr(p, k) for p in parts])
+                                 for k in ("f1", "f2", "f3", "duration", "acting")))
+
+
+def polynomial_coefficients(t: np.ndarray, y: np.ndarray, degree: int = 5) -> np.ndarray:
+    """Least-squares polynomials of ``y`` (m, k) against ``t - t[0]`` (s): (k, degree + 1), highest first.
+
+    With fewer than ``degree + 1`` samples the degree is lowered and the missing leading
+    coefficients are 0.
+    """
+    t = np.asarray(t, dtype=float) - float(t[0])
+    y = np.asarray(y, dtype=float)
+    if len(t) == 0:
+        raise ParameterError("segment", "a segment with no samples")
+    deg = min(degree, len(t) - 1)
+    coef = P.polyfit(t, y, deg) if deg > 0 else y[:1].copy()  # (deg+1, k), lowest first
+    out = np.zeros((y.shape[1], degree + 1))
+    out[:, degree - deg:] = coef[::-1].T
+    return out
+
+
+def changed_features(start: np.ndarray, end: np.ndarray, trace_range: np.ndarray,
+                     tolerance: float, active: np.ndarray | None = None) -> np.ndarray:
+    """f3 before arm ordering: (16,) |end - start| > tolerance * range (and the feature is active)."""
+    changed = np.abs(np.asarray(end) - np.asarray(start)) > tolerance * np.asarray(trace_range)
+    if active is not None:
+        changed &= np.asarray(active, dtype=bool)
+    return changed
+
+
+def arm_order(moving: np.ndarray) -> tuple[int, int]:
+    """Slot order for arm invariance: slot 2 first when only slot 2 moves, else (0, 1)."""
+    return (1, 0) if (not moving[0] and moving[1]) else (0, 1)
+
+
+def arrange_f1(coef: np.ndarray, moving: np.ndarray) -> np.ndarray:
+    """(16, d+1) coefficients -> f1: idle arms zeroed, the moving arm first; flattened."""
+    coef = np.array(coef, dtype=float, copy=True).reshape(2, ARM_WIDTH, -1)
+    for a in (0, 1):
+        if not moving[a]:
+            coef[a] = 0.0
+    return coef[list(arm_order(moving))].reshape(-1)
+
+
+def arrange_f3(changed: np.ndarray, moving: np.ndarray) -> np.ndarray:
+    """(16,) f3 in the same arm order as f1."""
+    c = np.asarray(changed, dtype=bool).reshape(2, ARM_WIDTH)
+    return c[list(arm_order(moving))].reshape(-1)
+
+
+def f2_from_atoms(atoms: Iterable[tuple] | None) -> np.ndarray:
+    """(12,) f2 of a fluent set (see the module doc); None (no frame) gives all False."""
+    out = np.zeros((len(F2_KINDS), 2), dtype=bool)
+    if atoms is None:
+        return out.reshape(-1)
+    arms: dict[str, set[str]] = {k: set() for k in F2_KINDS}
+    rings_on = set()
+    for atom in atoms:
+        kind = atom_kind(atom)
+        if kind == "on":
+            rings_on.add(atom[1])
+        elif kind in arms:
+            arms[kind].add(atom[1])
+    for i, kind in enumerate(F2_KINDS):
+        count = len(rings_on) if kind == "on" else len(arms[kind])
+        out[i, :min(count, 2)] = True
+    return out.reshape(-1)
+
+
+def segment_features(time: np.ndarray, filtered: np.ndarray, bounds: Sequence[tuple[float, float]],
+                     fluents: Sequence[Iterable[tuple] | None], active: np.ndarray | None = None,
+                     params: FeatureParams | None = None) -> SegmentFeatures:
+    """Features of the segments ``bounds`` (seconds) of one trace.
+
+    Args:
+        time: (n,) seconds.
+        filtered: (n, 16) normalised low-passed signature (``Segmentation.filtered``).
+        bounds: [(start, end)] of each segment.
+        fluents: one fluent set (or None) per segment, holding at its start.
+        active: (16,) non-idle features, or None for all.
+    """
+    params = params or FeatureParams()
+    params.check()
+    if len(fluents) != len(bounds):
+        raise ParameterError("fluents", f"expected one fluent set per segment ({len(bounds)}), got {len(fluents)}")
+    time = np.asarray(time, dtype=float)
+    trace_range = filtered.max(axis=0) - filtered.min(axis=0)
+    f1, f2, f3, dur, acting = [], [], [], [], []
+    for (a, b), fl in zip(bounds, fluents):
+        i0 = int(np.searchsorted(time, a, side="left"))
+        i1 = int(np.searchsorted(time, b, side="right"))
+        i0, i1 = min(i0, len(time) - 1), max(i1, i0 + 1)
+        seg_t, seg_v = time[i0:i1], filtered[i0:i1]
+        changed = changed_features(seg_v[0], seg_v[-1], trace_range, params.f3_tolerance, active)
+        moving = changed.reshape(2, ARM_WIDTH).any(axis=1)
+        f1.append(arrange_f1(polynomial_coefficients(seg_t, seg_v, params.degree), moving))
+        f3.append(arrange_f3(changed, moving))
+        f2.append(f2_from_atoms(fl))
+        dur.append(b - a)
+        acting.append(moving)
+    return SegmentFeatures(np.asarray(f1), np.asarray(f2), np.asarray(f3), np.asarray(dur, dtype=float),
+                           np.asarray(acting))

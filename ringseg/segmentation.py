@@ -1,0 +1,285 @@
+"""Action segmentation (the paper's Algorithm 1): changepoints from kinematics, filtered by fluents.
+
+Steps, each with its parameter in :class:`SegmentationParams`:
+
+1. quaternion signs made continuous (q and -q are one rotation; a flip is a fake step);
+2. each of the 16 features divided by its maximum absolute value over the trace;
+3. zero-phase Butterworth low-pass (``butter(order, cutoff_hz, output="sos")`` + ``sosfiltfilt``);
+4. second derivative by a Savitzky-Golay filter over ``savgol_window`` samples;
+5. per feature, peaks of |second derivative| (``find_peaks(height=alpha * max|d2|)``), the first and
+   last ``window // 2`` samples masked (``mode="interp"`` makes them one polynomial);
+6. the union over the features, then Algorithm 1's loop: a candidate less than ``min_spacing_s``
+   after the previous *candidate* (or after the trace's start) is dropped, then a changepoint whose
+   fluent set equals the previous one's is dropped.
+
+A fluent source is a plain callable ``fluents_at(t) -> frozenset | None`` (None: no frame there; the
+changepoint is then kept, since nothing says it repeats). It is called only at candidates that
+survive the spacing rule, so frames are rendered/perceived only where a candidate needs them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+from scipy.signal import butter, find_peaks, savgol_filter, sosfiltfilt
+
+from ringseg.errors import ParameterError
+from ringseg.model import Signature
+from ringseg.rotations import continuous_quaternions
+
+FluentSource = Callable[[float], "frozenset[tuple] | None"]
+
+#: Quaternion column blocks of the 16-feature signature.
+QUAT_BLOCKS: tuple[slice, slice] = (slice(3, 7), slice(11, 15))
+
+
+@dataclass(frozen=True)
+class SegmentationParams:
+    """Every parameter of Algorithm 1 (defaults: the paper's values where it gives them).
+
+    Attributes:
+        alpha: peak height as a fraction of each feature's max |second derivative| (paper: 0.20).
+        cutoff_hz: low-pass cut-off (paper: 1.5 Hz).
+        filter_order: Butterworth order (paper silent; 4, run forward and backward).
+        savgol_window: Savitzky-Golay window in samples (paper: 21).
+        savgol_polyorder: its polynomial order (paper silent; 2 is the lowest giving a 2nd derivative,
+            and for a symmetric window order 3 gives the same 2nd-derivative kernel).
+        min_spacing_s: minimum spacing between consecutive changepoints (paper: 1 s).
+        end_margin_s: candidates closer than this to the trace's end are dropped (paper silent: the
+            segment after them would be shorter than the shortest action); default = min_spacing_s.
+        floor_fraction: extra floor on peak heights, as a fraction of the largest max |second
+            derivative| over all active features (paper: none, 0.0).
+        spacing: ``"kept"`` (default): a candidate is compared with the last *kept* changepoint;
+            ``"candidate"``: with the previous candidate, kept or not, exactly as Algorithm 1's loop
+            is written (a chain of peaks less than 1 s apart then keeps only its first).
+        min_range_position_m, min_range_quaternion, min_range_jaw_rad: a feature whose low-passed
+            range over the trace is below this is idle (sensor noise only) and gives no peaks
+            (paper: none). Dividing a near-constant feature by its max |value| would otherwise blow
+            its noise up to full scale, and alpha * its own max would pick that noise.
+    """
+
+    alpha: float = 0.20
+    cutoff_hz: float = 1.5
+    filter_order: int = 4
+    savgol_window: int = 21
+    savgol_polyorder: int = 2
+    min_spacing_s: float = 1.0
+    end_margin_s: float | None = None
+    floor_fraction: float = 0.0
+    spacing: str = "kept"
+    min_range_position_m: float = 0.002
+    min_range_quaternion: float = 0.01
+    min_range_jaw_rad: float = 0.02
+
+    def check(self) -> None:
+        """Raise :class:`ParameterError` for a value outside its valid range (before any work)."""
+        if not 0.0 < self.alpha < 1.0:
+            raise ParameterError("alpha", f"expected 0 < alpha < 1, got {self.alpha}")
+        if not self.cutoff_hz > 0:
+            raise ParameterError("cutoff_hz", f"expected a positive frequency, got {self.cutoff_hz}")
+        if self.filter_order < 1:
+            raise ParameterError("filter_order", f"expected >= 1, got {self.filter_order}")
+        if self.savgol_window < 5 or self.savgol_window % 2 == 0:
+            raise ParameterError("savgol_window", f"expected an odd number >= 5, got {self.savgol_window}")
+        if not 2 <= self.savgol_polyorder < self.savgol_window:
+            raise ParameterError("savgol_polyorder",
+                                 f"expected 2 <= order < window ({self.savgol_window}), got {self.savgol_polyorder}")
+        if self.min_spacing_s < 0:
+            raise ParameterError("min_spacing_s", f"expected >= 0, got {self.min_spacing_s}")
+        if not 0.0 <= self.floor_fraction < 1.0:
+            raise ParameterError("floor_fraction", f"expected 0 <= f < 1, got {self.floor_fraction}")
+        if self.spacing not in ("kept", "candidate"):
+            raise ParameterError("spacing", f"expected 'kept' or 'candidate', got {self.spacing!r}")
+        for name in ("min_range_position_m", "min_range_quaternion", "min_range_jaw_rad"):
+            if getattr(self, name) < 0:
+                raise ParameterError(name, f"expected >= 0, got {getattr(self, name)}")
+
+    def min_ranges(self, n_features: int = 16) -> np.ndarray:
+        """Per-column idle threshold for the x y z qx qy qz qw jaw layout, repeated per arm."""
+        arm = [self.min_range_position_m] * 3 + [self.min_range_quaternion] * 4 + [self.min_range_jaw_rad]
+        return np.resize(np.asarray(arm, dtype=float), n_features)
+
+    @property
+    def end_margin(self) -> float:
+        return self.min_spacing_s if self.end_margin_s is None else self.end_margin_s
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class Segmentation:
+    """What Algorithm 1 found on one trace.
+
+    Attributes:
+        time: (n,) seconds.
+        filtered: (n, 16) normalised, low-passed signature (NaN columns set to 0).
+        d2: (n, 16) its Savitzky-Golay second derivative (1/s^2, normalised units).
+        active: (16,) Booleans, features that are not idle (see :func:`active_features`).
+        candidates: seconds, the union of peaks over the features (before any filtering).
+        spaced: seconds, candidates that pass the spacing rule.
+        changepoints: seconds, those kept by the fluent filter.
+        fluents: one fluent set (or None) per kept changepoint, plus the trace's start first.
+        removed_by_fluents: seconds, spaced candidates dropped because their fluents repeat.
+        frames_requested: how many times the fluent source was called.
+    """
+
+    time: np.ndarray
+    filtered: np.ndarray
+    d2: np.ndarray
+    active: np.ndarray
+    candidates: np.ndarray
+    spaced: np.ndarray
+    changepoints: np.ndarray
+    fluents: list = field(default_factory=list)
+    removed_by_fluents: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    frames_requested: int = 0
+
+    def bounds(self) -> list[tuple[float, float]]:
+        """The segments ``[(start, end), ...]`` in seconds: trace start, changepoints, trace end."""
+        edges = [float(self.time[0]), *map(float, self.changepoints), float(self.time[-1])]
+        return list(zip(edges[:-1], edges[1:]))
+
+
+def preprocess(time: np.ndarray, values: np.ndarray, params: SegmentationParams) -> np.ndarray:
+    """Signs made continuous, divided by max |value|, low-passed: (n, 16) -> (n, 16).
+
+    NaN columns (a quantity the recording lacks) become 0 and so never yield a changepoint.
+    Use :func:`active_features` for the idle test (it needs the values before division).
+    """
+    params.check()
+    values = np.array(values, dtype=float, copy=True)
+    n = len(time)
+    if values.ndim != 2 or values.shape[0] != n:
+        raise ParameterError("signature", f"expected ({n}, k) values, got {values.shape}")
+    for block in QUAT_BLOCKS:
+        if values.shape[1] >= block.stop and np.isfinite(values[:, block]).all():
+            values[:, block] = continuous_quaternions(values[:, block])
+    values[:, ~np.isfinite(values).all(axis=0)] = 0.0
+    scale = np.abs(values).max(axis=0) if n else np.ones(values.shape[1])
+    scale[scale == 0] = 1.0
+    values /= scale
+    fs = _rate(time)
+    if params.cutoff_hz >= fs / 2:
+        raise ParameterError("cutoff_hz", f"{params.cutoff_hz} Hz is not below the Nyquist frequency "
+                             f"{fs / 2:.2f} Hz of this trace")
+    sos = butter(params.filter_order, params.cutoff_hz, btype="low", fs=fs, output="sos")
+    padlen = 3 * (2 * len(sos) + 1)
+    if n <= max(padlen, params.savgol_window):
+        raise ParameterError("signature", f"the trace has {n} samples; segmentation needs more than "
+                             f"{max(padlen, params.savgol_window)}")
+    return sosfiltfilt(sos, values, axis=0)
+
+
+def active_features(filtered: np.ndarray, values: np.ndarray, params: SegmentationParams) -> np.ndarray:
+    """(16,) Booleans: the feature's low-passed range in its own units reaches its idle threshold.
+
+    ``filtered`` is the output of :func:`preprocess` for ``values``; the range is scaled back by
+    the max |value| the normalisation divided by.
+    """
+    v = np.where(np.isfinite(values), values, 0.0)
+    scale = np.abs(v).max(axis=0) if len(v) else np.ones(v.shape[1])
+    scale[scale == 0] = 1.0
+    rng = (filtered.max(axis=0) - filtered.min(axis=0)) * scale
+    return rng >= params.min_ranges(filtered.shape[1])
+
+
+def second_derivative(time: np.ndarray, filtered: np.ndarray, params: SegmentationParams) -> np.ndarray:
+    """Savitzky-Golay second derivative along time: (n, k) -> (n, k), per s^2."""
+    return savgol_filter(filtered, params.savgol_window, params.savgol_polyorder, deriv=2,
+                         delta=1.0 / _rate(time), axis=0, mode="interp")
+
+
+def detect_candidates(d2: np.ndarray, params: SegmentationParams,
+                      active: np.ndarray | None = None) -> np.ndarray:
+    """Sample indices of peaks of |d2| above alpha * max|d2| of their feature, union over features.
+
+    The first and last ``savgol_window // 2`` samples are masked; features with ``active`` False
+    (see :func:`active_features`) are skipped.
+    """
+    n = d2.shape[0]
+    edge = params.savgol_window // 2
+    inner = np.abs(d2[edge:n - edge])
+    if inner.size == 0:
+        return np.zeros(0, dtype=int)
+    peak_max = inner.max(axis=0)
+    if active is not None:
+        peak_max = np.where(active, peak_max, 0.0)
+    floor = params.floor_fraction * float(peak_max.max())
+    found: list[np.ndarray] = []
+    for j in range(inner.shape[1]):
+        if peak_max[j] <= 0:
+            continue
+        idx, _ = find_peaks(inner[:, j], height=max(params.alpha * peak_max[j], floor))
+        found.append(idx + edge)
+    return np.unique(np.concatenate(found)) if found else np.zeros(0, dtype=int)
+
+
+def space_candidates(times: np.ndarray, start: float, end: float, params: SegmentationParams) -> np.ndarray:
+    """Algorithm 1's spacing rule: drop a candidate less than ``min_spacing_s`` after the previous
+    one (the last kept, or any candidate with ``spacing="candidate"``; the first is compared with
+    the trace's ``start``), and candidates within ``end_margin`` of ``end``. Seconds, sorted."""
+    kept = []
+    old = start
+    for c in np.sort(np.asarray(times, dtype=float)):
+        ok = c - old >= params.min_spacing_s and end - c >= params.end_margin
+        if ok:
+            kept.append(c)
+        if ok or params.spacing == "candidate":
+            old = c
+    return np.asarray(kept, dtype=float)
+
+
+def filter_by_fluents(times: np.ndarray, fluents_at: FluentSource | None,
+                      start: float | None = None) -> tuple[np.ndarray, list, np.ndarray, int]:
+    """Drop a changepoint whose fluent set equals the previous changepoint's (Algorithm 1).
+
+    Returns ``(kept times, fluents [start's, then one per kept time], removed times, calls)``.
+    ``start``: when given, the fluents at the trace's start are read too (they are the first
+    segment's ``f2``); they do not filter the first changepoint (Algorithm 1 starts with F = []).
+    """
+    times = np.asarray(times, dtype=float)
+    calls = 0
+    first = None
+    if fluents_at is not None and start is not None:
+        first = fluents_at(float(start))
+        calls += 1
+    if fluents_at is None:
+        return times, [first] + [None] * len(times), np.zeros(0), calls
+    kept, fl, removed = [], [first], []
+    previous: frozenset | None = None
+    for c in times:
+        f = fluents_at(float(c))
+        calls += 1
+        if f is not None and previous is not None and frozenset(f) == previous:
+            removed.append(c)
+            continue
+        kept.append(c)
+        fl.append(None if f is None else frozenset(f))
+        previous = None if f is None else frozenset(f)
+    return np.asarray(kept, dtype=float), fl, np.asarray(removed, dtype=float), calls
+
+
+def segment_signature(signature: Signature, fluents_at: FluentSource | None = None,
+                      params: SegmentationParams | None = None) -> Segmentation:
+    """Run Algorithm 1 on a 16-feature signature; ``fluents_at=None`` is kinematics only."""
+    params = params or SegmentationParams()
+    params.check()
+    time = np.asarray(signature.time, dtype=float)
+    filtered = preprocess(time, signature.values, params)
+    d2 = second_derivative(time, filtered, params)
+    active = active_features(filtered, signature.values, params)
+    cand = time[detect_candidates(d2, params, active)]
+    spaced = space_candidates(cand, float(time[0]), float(time[-1]), params)
+    kept, fl, removed, calls = filter_by_fluents(spaced, fluents_at, start=float(time[0]))
+    return Segmentation(time=time, filtered=filtered, d2=d2, active=active, candidates=cand, spaced=spaced,
+                        changepoints=kept, fluents=fl, removed_by_fluents=removed, frames_requested=calls)
+
+
+def _rate(time: np.ndarray) -> float:
+    dt = np.diff(np.asarray(time, dtype=float))
+    if len(dt) == 0 or not (dt > 0).all():
+        raise ParameterError("time", "expected at least two strictly increasing stamps")
+    return float(1.0 / np.median(dt))
