@@ -1,0 +1,105 @@
+"""Viewer page machinery without a browser: timeline rules, resampling, escaping, serialisation."""
+
+from __future__ import annotations
+
+import base64
+import json
+import re
+
+import msgpack
+import numpy as np
+import pytest
+
+from ringseg.errors import ParameterError
+from ringseg.model import Segment
+from viewer.animation import MAX_FPS, Motion, build_tracks, frame_times, resample
+from viewer.page import PageInput, build_model, pack_command, render, script_json
+from viewer.scene import SceneGeometry, board_commands, torus
+from viewer.timeline import build_gallery, build_timeline, identified_status, label_at, true_status
+
+SCENE = SceneGeometry(board_size=(0.3, 0.2, 0.01), pegs={"red": np.array([0.0, 0.05, 0.03])}, peg_radius=0.003,
+                      ring_radius=0.01, ring_tube=0.002, rings=("red",), board_from_rcm={})
+
+
+def test_statuses_follow_overlap_rules():
+    truth = [Segment(0, 4, "PSM1", "move_ring"), Segment(4, 6, "PSM1", "grasp"), Segment(6, 9, "PSM1", "extract")]
+    ident = [Segment(0, 4.5, "PSM1", "move_ring"), Segment(4.5, 9, "PSM1", "release"), Segment(0, 9, "PSM2", "grasp")]
+    assert [identified_status(s, truth) for s in ident] == ["ok", "misclassified", "unmatched"]
+    # 4.5..9 overlaps grasp by 1.5 s and extract by 3 s: the longest overlap (extract) decides
+    assert [true_status(s, ident) for s in truth] == ["ok", "missed", "missed"]
+    assert identified_status(ident[1], None) == "ok"
+    assert label_at(ident, "PSM1", 4.5) == "release"  # the latest-starting segment wins at a boundary
+    assert label_at(ident, "PSM1", 9.5) == "none"
+    tl = build_timeline(["PSM1", "PSM2"], ident, truth)
+    assert [(b["arm"], b["kind"]) for b in tl["bands"]] == [
+        ("PSM1", "identified"), ("PSM1", "true"), ("PSM2", "identified"), ("PSM2", "true")]
+    gallery = {g["action"]: g["instances"] for g in build_gallery(ident, truth)}
+    assert [(i["kind"], i["start"]) for i in gallery["grasp"]] == [("identified", 0), ("true", 4)]
+    assert list(gallery)[:2] == ["move_ring", "grasp"]
+
+
+def test_frame_times_cover_the_whole_recording_at_most_30_fps():
+    t = frame_times(1.0, 11.05, 30.0)
+    assert t[0] == 1.0 and t[-1] == pytest.approx(11.05)
+    assert np.max(np.diff(t)) <= 1 / 30 + 1e-12
+    assert len(t) == 303
+    with pytest.raises(ParameterError, match="fps"):
+        frame_times(0, 1, 60)
+
+
+def test_resample_interpolates_and_keeps_hidden_objects_hidden():
+    time = np.array([0.0, 1.0, 2.0, 3.0])
+    v = np.array([[0.0], [1.0], [np.nan], [3.0]])
+    out = resample(time, v, np.array([0.0, 0.5, 1.0, 1.5, 3.0]))
+    assert out[:3, 0].tolist() == [0.0, 0.5, 1.0]
+    assert np.isnan(out[3, 0]) and out[4, 0] == 3.0
+
+
+def test_tracks_are_flat_float32_of_the_right_size():
+    time = np.linspace(0, 10, 1001)
+    rings = {"red": np.column_stack([time, np.zeros((1001, 5)), np.ones(1001)])}
+    motion = Motion(time=time, joints={"PSM1": np.zeros((1001, 7))}, joint_names={}, rings=rings)
+    index, buf = build_tracks(motion, MAX_FPS)
+    assert index["n_frames"] == 301
+    assert len(buf) == 301 * (7 + 7) * 4
+    arr = np.frombuffer(buf, "<f4")
+    red = arr[index["tracks"]["ring/red"]["offset"]:].reshape(301, 7)
+    assert red[150, 0] == pytest.approx(5.0, abs=1e-5)
+
+
+def test_text_from_recordings_is_escaped():
+    evil = "</script><script>alert(1)</script>&<b>"
+    assert "<" not in script_json({"x": evil}) and "&" not in script_json({"x": evil})
+    time = np.array([0.0, 1.0])
+    page = render(PageInput(title=evil, subtitle=evil, motion=Motion(time=time), scene=SCENE,
+                            truth=(Segment(0, 1, "PSM1", "grasp"),)))
+    assert evil not in page
+    assert "&lt;/script&gt;&lt;script&gt;alert(1)" in page
+    # the only script elements are the page's own five
+    assert len(re.findall(r"<script\b", page)) == 5
+
+
+def test_commands_decode_as_meshcat_commands():
+    cmds = board_commands(SCENE)
+    decoded = [msgpack.unpackb(pack_command(c), raw=False) for c in cmds]
+    assert [d["type"] for d in decoded] == ["set_object", "set_transform", "set_object", "set_transform", "set_object"]
+    assert decoded[-1]["path"] == "/meshcat/rings/red"
+    geom = decoded[-1]["object"]["geometries"][0]
+    assert geom["type"] == "BufferGeometry"
+    pos = geom["data"]["attributes"]["position"]["array"]
+    assert isinstance(pos, msgpack.ExtType)  # typed array, as meshcat's own encoder sends it
+    verts = np.frombuffer(pos.data, "<f4").reshape(-1, 3)
+    r = np.hypot(verts[:, 0], verts[:, 1])
+    assert r.min() == pytest.approx(0.008, abs=1e-6) and r.max() == pytest.approx(0.012, abs=1e-6)
+    assert len(torus(0.01, 0.002).vertices) == 48 * 16
+
+
+def test_model_marks_arms_from_segments_and_motion():
+    time = np.array([0.0, 1.0])
+    piv = np.tile(np.eye(4), (2, 1, 1))
+    model, cmds, buf = build_model(PageInput(title="x", motion=Motion(time=time, jaw_pivot={"PSM2": piv}),
+                                             scene=SCENE, identified=(Segment(0, 1, "PSM1", "grasp"),)))
+    assert model["timeline"]["arms"] == ["PSM1", "PSM2"]
+    assert [a["name"] for a in model["arms"]] == ["PSM2"]
+    json.dumps(model, allow_nan=False)
+    assert base64.b64decode(base64.b64encode(buf)) == buf
