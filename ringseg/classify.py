@@ -29,21 +29,24 @@ from ringseg.errors import ParameterError
 from ringseg.model import SHORT_ACTIONS
 
 
-def split_short(durations: np.ndarray, method: str | float = "otsu") -> np.ndarray:
+def split_short(durations: np.ndarray, method: str | float = "otsu", still: np.ndarray | None = None) -> np.ndarray:
     """(N,) Booleans: which segments are short, decided without labels.
 
     ``"otsu"``: the threshold on log-duration that maximises the between-group variance (two
     groups, as the paper's gripper/extract vs move actions); a number: a fixed threshold in s;
-    ``"none"``: no segment is short. NaN durations count as long.
+    ``"none"``: no segment is short. NaN durations count as long. ``still``: (N,) segments in which
+    no arm moves (f3 all False); they are short too (a move moves something), except with "none".
     """
     d = np.asarray(durations, dtype=float)
     if method == "none":
         return np.zeros(len(d), dtype=bool)
     if not isinstance(method, str):
-        return np.nan_to_num(d, nan=np.inf) < float(method)
-    if method != "otsu":
+        short = np.nan_to_num(d, nan=np.inf) < float(method)
+    elif method == "otsu":
+        short = np.nan_to_num(d, nan=np.inf) < otsu_threshold(d)
+    else:
         raise ParameterError("split", f"expected 'otsu', 'none' or a threshold in s, got {method!r}")
-    return np.nan_to_num(d, nan=np.inf) < otsu_threshold(d)
+    return short | (np.asarray(still, dtype=bool) if still is not None else False)
 
 
 def otsu_threshold(durations: np.ndarray) -> float:

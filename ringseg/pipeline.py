@@ -1,0 +1,349 @@
+"""Identification: traces (+ a fluent source each) -> labelled segments; and its evaluation.
+
+``identify`` runs Algorithm 1 on every trace, computes f1/f2/f3 of every segment, the distance
+matrix once over all segments of all executions, and classifies (``prototype`` or
+``unsupervised`` mode, see :mod:`ringseg.classify`), beside the f1-only baseline on the same
+segments. :func:`result_json` gives the ``result.json`` object; :func:`evaluate` the
+``ringseg evaluate`` object (see docs/identification.md for both formats).
+"""
+
+from __future__ import annotations
+
+import time as _time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ringseg import metrics as M
+from ringseg.classify import (PrototypeClassifier, UnsupervisedClassifier, match_clusters, reference_seeds,
+                              split_short)
+from ringseg.distance import Distances, compute_distances
+from ringseg.errors import ParameterError
+from ringseg.features import FeatureParams, SegmentFeatures, segment_features
+from ringseg.fluents import format_atom
+from ringseg.model import ACTIONS, SHORT_ACTIONS, Trace
+from ringseg.segmentation import FluentSource, Segmentation, SegmentationParams, segment_signature
+
+MODES = ("prototype", "unsupervised")
+
+#: What prototype mode says about its use of labels (in result.json and evaluate's output).
+PROTOTYPE_NOTE = ("prototype mode uses labels for one seed segment per action: the first occurrence "
+                  "of each action in the reference execution; no other label is used")
+UNSUPERVISED_NOTE = "unsupervised mode uses no labels; groups are named by the best one-to-one matching to the true actions"
+
+
+@dataclass(frozen=True)
+class IdentifyParams:
+    """Everything identification depends on.
+
+    Attributes:
+        mode: ``"prototype"`` or ``"unsupervised"``.
+        segmentation: Algorithm 1's parameters.
+        features: f1/f3 parameters.
+        split: short/long split (``"otsu"`` on durations, a threshold in s, or ``"none"``).
+        reference: index of the reference execution (prototype mode's seeds).
+        n_clusters_long, n_clusters_short: unsupervised mode's clusters (ring transfer: 3 + 3).
+        linkage: unsupervised mode's linkage.
+        k: the retrieved-list length (None: the occurrences of the most frequent true action,
+            known at evaluation time).
+    """
+
+    mode: str = "prototype"
+    segmentation: SegmentationParams = field(default_factory=SegmentationParams)
+    features: FeatureParams = field(default_factory=FeatureParams)
+    split: str | float = "otsu"
+    reference: int = 0
+    n_clusters_long: int = 3
+    n_clusters_short: int = 3
+    linkage: str = "average"
+    k: int | None = None
+
+    def check(self) -> None:
+        if self.mode not in MODES:
+            raise ParameterError("mode", f"expected one of {', '.join(MODES)}, got {self.mode!r}")
+        self.segmentation.check()
+        self.features.check()
+        if self.reference < 0:
+            raise ParameterError("reference", f"expected an execution index >= 0, got {self.reference}")
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+@dataclass
+class TraceSegments:
+    """One trace's segmentation and segment features."""
+
+    name: str
+    segmentation: Segmentation | None
+    bounds: list[tuple[float, float]]
+    fluents: list
+    features: SegmentFeatures
+    arms: tuple[str, str]
+    seconds: float
+    truth: tuple | None = None
+
+
+@dataclass
+class Classification:
+    """A classification of N segments: names, groups, distance to the prototype, retrieved lists."""
+
+    labels: list[str]
+    distance: np.ndarray
+    rankings: dict[str, np.ndarray]
+    groups: list[int] | None = None
+    seeds: dict[str, int] | None = None
+
+
+@dataclass
+class Identification:
+    """All the segments of a dataset, classified by ours and by the f1-only baseline."""
+
+    params: IdentifyParams
+    traces: list[TraceSegments]
+    features: SegmentFeatures
+    distances: Distances
+    short: np.ndarray
+    ours: Classification
+    baseline: Classification
+    truth: list[str | None]
+    classes: list[str]
+    classify_seconds: float
+
+    def per_trace_ms(self) -> list[float]:
+        """Identification time per trace (ms): its segmentation + features, plus its share of the
+        dataset's classification."""
+        share = self.classify_seconds / max(len(self.traces), 1)
+        return [1000.0 * (t.seconds + share) for t in self.traces]
+
+
+def segment_trace(trace: Trace, fluents_at: FluentSource | None, params: IdentifyParams,
+                  name: str | None = None) -> TraceSegments:
+    """Algorithm 1 + segment features on one trace."""
+    t0 = _time.perf_counter()
+    sig = trace.signature(allow_missing=True)
+    seg = segment_signature(sig, fluents_at, params.segmentation)
+    bounds = seg.bounds()
+    feats = segment_features(seg.time, seg.filtered, bounds, seg.fluents, seg.active, params.features)
+    truth = tuple((s.start, s.end, s.action) for s in trace.segments) if trace.segments else None
+    return TraceSegments(name or trace.source.path, seg, bounds, seg.fluents, feats, sig.arms,
+                         _time.perf_counter() - t0, truth)
+
+
+def overlap_labels(bounds: Sequence[tuple[float, float]], truth: Sequence[tuple] | None) -> list[str | None]:
+    """Each segment's true label: the true segment overlapping it most (None: no overlap or no truth)."""
+    if not truth:
+        return [None] * len(bounds)
+    out: list[str | None] = []
+    for a, b in bounds:
+        best, lab = 0.0, None
+        for c, d, g in truth:
+            ov = min(b, d) - max(a, c)
+            if ov > best:
+                best, lab = ov, g
+        out.append(lab)
+    return out
+
+
+def class_list(labels: Sequence[str | None]) -> list[str]:
+    """The classes present: ring-transfer actions in the paper's order, others in first-seen order."""
+    present = [x for x in dict.fromkeys(labels) if x is not None]
+    return [a for a in ACTIONS if a in present] + [x for x in present if x not in ACTIONS]
+
+
+def classify(features: SegmentFeatures, distances: Distances, short: np.ndarray, params: IdentifyParams,
+             kind: str, truth: Sequence[str | None], execution: Sequence[int], classes: Sequence[str]) -> Classification:
+    """One classification (``kind``: ``"f1f2f3"`` ours or ``"f1"`` baseline) in ``params.mode``.
+
+    ``truth`` is read only for the reference execution's seeds (prototype mode) and, in
+    unsupervised mode, to name the groups (where it is None the group keeps ``group<id>``).
+    """
+    if params.mode == "prototype":
+        ref = [lab if e == params.reference else None for lab, e in zip(truth, execution)]
+        if not any(r is not None for r in ref):
+            raise ParameterError("reference", f"prototype mode needs labels for the reference execution "
+                                 f"#{params.reference}; none were found")
+        seeds = reference_seeds([r if r is not None else "" for r in ref], execution, params.reference,
+                                [c for c in classes if c in ref])
+        clf = PrototypeClassifier(k=params.k, features=kind,
+                                  short_classes=[c for c in classes if c in SHORT_ACTIONS])
+        clf.fit(distances, short, seeds)
+        return Classification(list(clf.labels_), clf.distance_, dict(clf.ranking_), seeds=seeds)
+    clf_u = UnsupervisedClassifier(params.n_clusters_long, params.n_clusters_short, kind, params.linkage)
+    clf_u.fit(distances, short)
+    groups = clf_u.labels_.tolist()
+    known = [(g, t) for g, t in zip(groups, truth) if t is not None]
+    names = match_clusters(np.array([g for g, _ in known]), [t for _, t in known]) if known else {}
+    name = {g: names.get(g, f"group{g}") for g in set(groups)}
+    return Classification([name[g] for g in groups], clf_u.distance_,
+                          {name[g]: r for g, r in clf_u.ranking_.items()}, groups=groups)
+
+
+def identify_segments(traces: list[TraceSegments], params: IdentifyParams) -> Identification:
+    """Classify the segments of already segmented traces (ours and the baseline)."""
+    if not traces:
+        raise ParameterError("recordings", "nothing to identify")
+    t0 = _time.perf_counter()
+    feats = SegmentFeatures.concatenate([t.features for t in traces])
+    truth = [lab for t in traces for lab in overlap_labels(t.bounds, t.truth)]
+    execution = [i for i, t in enumerate(traces) for _ in t.bounds]
+    return _classify_all(params, traces, feats, truth, execution, t0)
+
+
+def _classify_all(params: IdentifyParams, traces: list, feats: SegmentFeatures, truth: list,
+                  execution: list[int], t0: float) -> Identification:
+    dist = compute_distances(feats)
+    short = split_short(feats.duration, params.split, still=~feats.acting.any(axis=1))
+    classes = class_list(truth)
+    ours = classify(feats, dist, short, params, "f1f2f3", truth, execution, classes)
+    base = classify(feats, dist, short, params, "f1", truth, execution, classes)
+    return Identification(params, traces, feats, dist, short, ours, base, truth, classes,
+                          _time.perf_counter() - t0)
+
+
+def identify(traces: Sequence[Trace], sources: Sequence[FluentSource | None], params: IdentifyParams | None = None,
+             names: Sequence[str] | None = None,
+             on_trace: Callable[[int], None] | None = None) -> Identification:
+    """Segment every trace with its fluent source, then classify all segments together."""
+    params = params or IdentifyParams()
+    params.check()
+    if len(sources) != len(traces):
+        raise ParameterError("frames", f"one fluent source per trace expected ({len(traces)}), got {len(sources)}")
+    names = list(names) if names is not None else [t.source.path for t in traces]
+    out = []
+    for i, (tr, src) in enumerate(zip(traces, sources)):
+        out.append(segment_trace(tr, src, params, names[i]))
+        if on_trace:
+            on_trace(i)
+    return identify_segments(out, params)
+
+
+def identify_authors(folders: Sequence[str], params: IdentifyParams | None = None) -> Identification:
+    """Classify the authors' pre-cut segments of several executions together (no times: the
+    segments' order stands in for time, so only classification and edit scores are meaningful)."""
+    from ringseg.authors import authors_features, read_authors_segments
+
+    params = params or IdentifyParams()
+    params.check()
+    traces = []
+    for f in folders:
+        t0 = _time.perf_counter()
+        segs = read_authors_segments(f)
+        feats = authors_features(segs)
+        bounds = [(float(i), float(i + 1)) for i in range(len(segs))]
+        truth = tuple((a, b, lab) for (a, b), lab in zip(bounds, segs.actions))
+        traces.append(TraceSegments(str(f), None, bounds, list(segs.atoms), feats, ("PSM1", "PSM2"),
+                                    _time.perf_counter() - t0, truth))
+    t0 = _time.perf_counter()
+    feats = SegmentFeatures.concatenate([t.features for t in traces])
+    truth = [s[2] for t in traces for s in t.truth]
+    execution = [i for i, t in enumerate(traces) for _ in t.bounds]
+    return _classify_all(params, traces, feats, truth, execution, t0)
+
+
+def _arms_acting(acting: np.ndarray, arms: tuple[str, str]) -> list[str]:
+    return [a for a, m in zip(arms, acting) if m]
+
+
+def result_json(ident: Identification, frames: str) -> dict[str, Any]:
+    """The ``result.json`` object (times in s; fluents holding at each segment's start)."""
+    segs = []
+    i = 0
+    for tr in ident.traces:
+        for (a, b), fl, act in zip(tr.bounds, tr.fluents, tr.features.acting):
+            row = {"recording": tr.name, "start": round(float(a), 6), "end": round(float(b), 6),
+                   "arms": _arms_acting(act, tr.arms), "action": ident.ours.labels[i],
+                   "distance": round(float(ident.ours.distance[i]), 6),
+                   "fluents": None if fl is None else sorted(format_atom(x) for x in fl)}
+            if ident.ours.groups is not None:
+                row["group"] = int(ident.ours.groups[i])
+            segs.append(row)
+            i += 1
+    note = PROTOTYPE_NOTE if ident.params.mode == "prototype" else UNSUPERVISED_NOTE
+    out: dict[str, Any] = {"mode": ident.params.mode, "frames": frames, "parameters": ident.params.to_dict(),
+                           "labels_used": note, "segments": segs}
+    if ident.ours.seeds:
+        out["seeds"] = {c: _seg_ref(ident, j) for c, j in ident.ours.seeds.items()}
+    return out
+
+
+def _seg_ref(ident: Identification, j: int) -> dict[str, Any]:
+    i = 0
+    for tr in ident.traces:
+        if j < i + len(tr.bounds):
+            a, b = tr.bounds[j - i]
+            return {"recording": tr.name, "start": float(a), "end": float(b)}
+        i += len(tr.bounds)
+    raise IndexError(j)
+
+
+# ---------------------------------------------------------------- evaluation
+
+def _classification_scores(ident: Identification, which: Classification, k: int) -> tuple[dict, dict]:
+    idx = [i for i, t in enumerate(ident.truth) if t is not None]
+    truth = np.array([ident.truth[i] for i in idx], dtype=object)
+    pos = {g: n for n, g in enumerate(idx)}
+    rankings = {c: [pos[i] for i in r if i in pos][:k] for c, r in which.rankings.items()}
+    dist = which.distance[idx]
+    paper = M.paper_scores(truth, rankings, dist, ident.classes)
+    excl = M.exclusive_scores(truth, [which.labels[i] for i in idx], ident.classes)
+    return paper, excl
+
+
+def evaluate(ident: Identification, boundary_tolerance_s: float = 0.5) -> dict[str, Any]:
+    """The ``ringseg evaluate`` object: matching, Pr/Rec/F1 (paper's rule; exclusive), edit, F1@k,
+    boundaries, timing. Percentages. Needs truth on the traces."""
+    has_times = all(tr.segmentation is not None for tr in ident.traces)
+    labelled = [t for t in ident.truth if t is not None]
+    if not labelled:
+        raise ParameterError("labels", "evaluation needs true labels; none were found beside the recordings")
+    k = ident.params.k or max(labelled.count(c) for c in ident.classes)
+    ours_p, ours_x = _classification_scores(ident, ident.ours, k)
+    base_p, base_x = _classification_scores(ident, ident.baseline, k)
+    out: dict[str, Any] = {"classification": {"ours": ours_p, "f1_only": base_p},
+                           "classification_exclusive": {"ours": ours_x, "f1_only": base_x}}
+    n_true = sum(len(tr.truth or ()) for tr in ident.traces)
+    out["segments"] = {"found": int(len(ident.truth)), "true": int(n_true)}
+    edits, counts = [], {th: [0, 0, 0] for th in (10, 25, 50)}
+    bcounts = [0, 0, 0]
+    fr_labels: list[str] = []
+    fractions: list[float] = []
+    i = 0
+    for tr in ident.traces:
+        n = len(tr.bounds)
+        pred = [(a, b, lab) for (a, b), lab in zip(tr.bounds, ident.ours.labels[i:i + n])]
+        i += n
+        truth = sorted(tr.truth or (), key=lambda s: (s[0], s[1]))
+        if not truth:
+            continue
+        edits.append(M.edit_score([p[2] for p in pred], [s[2] for s in truth]))
+        for th in counts:
+            c = M.overlap_counts(pred, truth, th / 100.0)
+            counts[th] = [x + y for x, y in zip(counts[th], c)]
+        if has_times:
+            fractions.extend(M.matching_fractions(truth, tr.bounds).tolist())
+            fr_labels.extend(s[2] for s in truth)
+            seg = tr.segmentation
+            tb = M.true_boundaries(truth, float(seg.time[0]), float(seg.time[-1]))
+            bc = M.boundary_counts(seg.changepoints, tb, boundary_tolerance_s)
+            bcounts = [x + y for x, y in zip(bcounts, bc)]
+    out["matching_score"] = M.matching_from_fractions(fr_labels, np.asarray(fractions), ident.classes) \
+        if has_times else None
+    out["edit_score"] = float(np.mean(edits)) if edits else None
+    out["f1_at"] = {str(th): M.f1_from_counts(*c) for th, c in counts.items()} if has_times else None
+    out["boundary"] = M.boundary_scores(*bcounts, boundary_tolerance_s) if has_times else None
+    out["timing_ms"] = {"identify_median": float(np.median(ident.per_trace_ms())),
+                        "identify_max": float(np.max(ident.per_trace_ms()))}
+    out["k"] = int(k)
+    out["mode"] = ident.params.mode
+    out["labels_used"] = PROTOTYPE_NOTE if ident.params.mode == "prototype" else UNSUPERVISED_NOTE
+    out["short_segments"] = int(ident.short.sum())
+    return out
+
+
+def order_keys(obj: dict[str, Any]) -> dict[str, Any]:
+    """The evaluate object with the issue's keys first, in the issue's order."""
+    first = ["matching_score", "classification", "segments", "edit_score", "f1_at", "boundary", "timing_ms"]
+    return {**{k: obj[k] for k in first if k in obj}, **{k: v for k, v in obj.items() if k not in first}}

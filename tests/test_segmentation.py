@@ -1,0 +1,150 @@
+"""Algorithm 1 on signals with known answers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ringseg.errors import ParameterError
+from ringseg.model import Signature
+from ringseg.segmentation import (SegmentationParams, detect_candidates, filter_by_fluents, preprocess,
+                                  second_derivative, segment_signature, space_candidates)
+
+RATE = 100.0
+
+
+def still_signature(duration: float = 20.0, noise: float = 1e-5, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    t = np.arange(0.0, duration, 1.0 / RATE)
+    v = np.zeros((len(t), 16))
+    v[:, 0:3] = [0.05, -0.02, 0.08]
+    v[:, 8:11] = [-0.05, 0.03, 0.08]
+    v[:, 3:7] = v[:, 11:15] = [0.0, 0.0, 0.0, 1.0]
+    v[:, 7] = v[:, 15] = 0.6
+    v += np.random.default_rng(seed).normal(0.0, noise, v.shape)
+    return t, v
+
+
+def ramp(t: np.ndarray, t0: float, t1: float, a: float, b: float) -> np.ndarray:
+    """a before t0, b after t1, linear between."""
+    return a + (b - a) * np.clip((t - t0) / (t1 - t0), 0.0, 1.0)
+
+
+def test_step_in_one_feature_gives_one_changepoint_at_the_step():
+    t, v = still_signature()
+    v[:, 0] += np.where(t >= 8.0, 0.03, 0.0)  # a 3 cm step of PSM1 x at 8 s
+    seg = segment_signature(Signature(t, v, ("PSM1", "PSM2")))
+    assert seg.active.tolist() == [True] + [False] * 15
+    assert len(seg.changepoints) == 1
+    # the low-passed step's |d2| peaks just before and just after 8 s; the 1 s rule keeps the first
+    assert abs(seg.changepoints[0] - 8.0) < 0.3
+    assert len(seg.candidates) == 2 and seg.candidates[0] < 8.0 < seg.candidates[1]
+
+
+def test_motion_start_and_stop_are_found_and_bounds_cover_the_trace():
+    t, v = still_signature()
+    v[:, 1] = ramp(t, 5.0, 9.0, -0.02, 0.04)   # PSM1 y moves from 5 s to 9 s
+    v[:, 15] = np.where(t >= 13.0, 0.1, 0.6)   # PSM2 jaw closes at 13 s
+    seg = segment_signature(Signature(t, v, ("PSM1", "PSM2")))
+    cps = seg.changepoints
+    assert len(cps) == 3
+    assert np.allclose(cps, [5.0, 9.0, 12.85], atol=0.3)
+    b = seg.bounds()
+    assert b[0][0] == t[0] and b[-1][1] == t[-1] and len(b) == 4
+    assert all(x[1] == y[0] for x, y in zip(b, b[1:]))
+
+
+def test_quaternion_sign_flip_is_not_a_changepoint():
+    t, v = still_signature()
+    q = np.array([0.3, 0.1, 0.2, 0.927])
+    q /= np.linalg.norm(q)
+    v[:, 3:7] = np.where((t >= 10.0)[:, None], -q, q)   # the same rotation, sign flipped at 10 s
+    seg = segment_signature(Signature(t, v, ("PSM1", "PSM2")))
+    assert len(seg.candidates) == 0
+
+
+def test_alpha_is_a_height_relative_to_each_features_max():
+    t = np.arange(0.0, 20.0, 0.01)
+    d2 = np.zeros((len(t), 2))
+    for centre, h in [(500, 1.0), (1000, 0.3), (1500, 0.1)]:
+        d2[centre - 3:centre + 4, 0] = h * np.hanning(7)
+    d2[:, 1] = 5.0 * d2[:, 0]  # scaled copy: same peaks relative to its own max
+    idx = detect_candidates(d2, SegmentationParams(alpha=0.2))
+    assert idx.tolist() == [500, 1000]
+    idx = detect_candidates(d2, SegmentationParams(alpha=0.05))
+    assert idx.tolist() == [500, 1000, 1500]
+
+
+def test_edges_are_masked():
+    t = np.arange(0.0, 5.0, 0.01)
+    d2 = np.zeros((len(t), 1))
+    d2[5, 0] = 10.0       # inside the first 10 samples
+    d2[250, 0] = 1.0
+    assert detect_candidates(d2, SegmentationParams()).tolist() == [250]
+
+
+def test_spacing_rules():
+    p = SegmentationParams(min_spacing_s=1.0)
+    cand = [0.5, 2.0, 2.6, 3.2, 5.0, 9.5]
+    # kept: compare with the last kept; the first with the start; the last is within 1 s of the end
+    assert space_candidates(cand, 0.0, 10.0, p).tolist() == [2.0, 3.2, 5.0]
+    literal = SegmentationParams(min_spacing_s=1.0, spacing="candidate")
+    # Algorithm 1 as written: 2.6 and 3.2 are each < 1 s after the previous candidate
+    assert space_candidates(cand, 0.0, 10.0, literal).tolist() == [2.0, 5.0]
+
+
+def test_fluent_filter_drops_repeats_and_keeps_unknown_frames():
+    a, b = frozenset({("closed_gripper", "PSM1")}), frozenset({("at_center", "PSM1")})
+    table = {0.0: a, 2.0: a, 4.0: a, 6.0: b, 8.0: None, 10.0: b}
+    calls = []
+
+    def src(t):
+        calls.append(t)
+        return table[t]
+
+    kept, fl, removed, n = filter_by_fluents(np.array([2.0, 4.0, 6.0, 8.0, 10.0]), src, start=0.0)
+    # 2.0 is kept (Algorithm 1 starts with F = []), 4.0 repeats 2.0, 8.0 has no frame (kept), 10.0
+    # follows an unknown frame (kept)
+    assert kept.tolist() == [2.0, 6.0, 8.0, 10.0]
+    assert removed.tolist() == [4.0]
+    assert fl == [a, a, b, None, b]
+    assert n == 6 and calls == [0.0, 2.0, 4.0, 6.0, 8.0, 10.0]
+
+
+def test_fluents_are_requested_only_at_spaced_candidates():
+    t, v = still_signature()
+    v[:, 0] += np.where(t >= 8.0, 0.03, 0.0)
+    asked = []
+    seg = segment_signature(Signature(t, v, ("PSM1", "PSM2")), lambda x: asked.append(x) or frozenset())
+    assert len(seg.candidates) == 2 and len(asked) == 2  # the start + the one spaced candidate
+    assert asked[0] == t[0] and asked[1] == seg.spaced[0]
+
+
+def test_preprocess_normalises_and_handles_missing_columns():
+    t, v = still_signature()
+    v[:, 15] = np.nan
+    f = preprocess(t, v, SegmentationParams())
+    assert np.all(f[:, 15] == 0.0)
+    assert np.abs(f[100:-100, 2]).max() == pytest.approx(1.0, abs=1e-3)
+
+
+def test_second_derivative_of_a_parabola():
+    t = np.arange(0.0, 5.0, 0.01)
+    y = (3.0 * t ** 2)[:, None]
+    d2 = second_derivative(t, y, SegmentationParams())
+    assert np.allclose(d2[20:-20, 0], 6.0, atol=1e-6)
+
+
+@pytest.mark.parametrize("kw", [{"alpha": 0.0}, {"alpha": 1.5}, {"savgol_window": 20}, {"cutoff_hz": -1},
+                                {"spacing": "sometimes"}, {"min_range_jaw_rad": -1.0}])
+def test_bad_parameters_raise_before_work(kw):
+    with pytest.raises(ParameterError):
+        SegmentationParams(**kw).check()
+
+
+def test_too_short_or_too_slow_trace_is_refused():
+    t, v = still_signature(duration=0.1)
+    with pytest.raises(ParameterError, match="samples"):
+        segment_signature(Signature(t, v, ("PSM1", "PSM2")))
+    t = np.arange(0.0, 100.0, 1.0)  # 1 Hz: 1.5 Hz is above Nyquist
+    with pytest.raises(ParameterError, match="Nyquist"):
+        segment_signature(Signature(t, np.zeros((len(t), 16)), ("PSM1", "PSM2")))
