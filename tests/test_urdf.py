@@ -1,0 +1,143 @@
+"""The PSM and board description files: load cleanly in PyBullet and yourdfpy, and match the DH."""
+
+from __future__ import annotations
+
+import logging
+import os
+import tempfile
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pybullet as pb
+import pytest
+import yourdfpy
+
+from ringseg.errors import InputFileError
+from ringseg.model import JOINT_NAMES
+from twin import robot as rb
+from twin.kinematics import JAW_LIMITS, JOINT_LIMITS, fk, tip_from_pivot
+from urdf import generate
+
+URDF_DIR = Path(generate.__file__).parent
+FILES = ["psm.urdf", "base_plate.urdf", "peg.urdf", "ring.urdf"]
+
+
+def _captured_fd_output(fn) -> str:
+    """Run ``fn`` and return what the C library wrote to stdout/stderr meanwhile."""
+    with tempfile.TemporaryFile(mode="w+b") as tmp:
+        saved = [os.dup(1), os.dup(2)]
+        os.dup2(tmp.fileno(), 1)
+        os.dup2(tmp.fileno(), 2)
+        try:
+            fn()
+        finally:
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            for s in saved:
+                os.close(s)
+        tmp.seek(0)
+        return tmp.read().decode(errors="replace")
+
+
+def test_committed_files_are_the_generator_output():
+    for rel, text in generate.all_files().items():
+        assert (URDF_DIR / rel).read_text() == text, f"{rel} is stale: run python -m urdf.generate"
+
+
+@pytest.mark.parametrize("name", FILES)
+def test_loads_in_pybullet_without_warnings(name):
+    cid = pb.connect(pb.DIRECT)
+    try:
+        out = _captured_fd_output(lambda: pb.loadURDF(str(URDF_DIR / name), physicsClientId=cid))
+    finally:
+        pb.disconnect(cid)
+    assert "warning" not in out.lower() and "no inertial" not in out.lower(), out
+    assert "error" not in out.lower(), out
+
+
+@pytest.mark.parametrize("name", FILES)
+def test_loads_in_yourdfpy_without_warnings(name, caplog):
+    with caplog.at_level(logging.WARNING), warnings.catch_warnings():
+        warnings.simplefilter("error")
+        model = yourdfpy.URDF.load(str(URDF_DIR / name), mesh_dir=str(URDF_DIR))
+    assert model.validate()
+    assert not [r for r in caplog.records if r.levelno >= logging.WARNING]
+    for link in model.robot.links:
+        assert link.inertial is not None, f"{name}: link {link.name} has no inertial"
+
+
+def test_psm_joints_names_limits_and_mimics():
+    model = yourdfpy.URDF.load(str(URDF_DIR / "psm.urdf"))
+    joints = model.joint_map
+    for j, name in enumerate(JOINT_NAMES):
+        assert joints[name].type == ("prismatic" if name == "insertion" else "revolute")
+        assert (joints[name].limit.lower, joints[name].limit.upper) == tuple(JOINT_LIMITS[j])
+    assert joints["jaw_1"].limit.lower == pytest.approx(JAW_LIMITS[0] / 2)
+    assert joints["jaw_1"].limit.upper == pytest.approx(JAW_LIMITS[1] / 2)
+    assert joints["jaw_2"].mimic.joint == "jaw_1" and joints["jaw_2"].mimic.multiplier == -1
+    mimics = {j: (m, k) for j, m, k in rb.parse_mimics(URDF_DIR / "psm.urdf")}
+    assert mimics == {"pitch_back": ("pitch", 1.0), "pitch_top": ("pitch", -1.0), "pitch_front": ("pitch", 1.0),
+                      "jaw_2": ("jaw_1", -1.0)}
+    assert "jaw_pivot" in model.link_map and "tool_tip" in model.link_map
+
+
+def _random_q(n: int, seed: int = 0) -> np.ndarray:
+    return np.random.default_rng(seed).uniform(JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1], size=(n, 6))
+
+
+def test_pybullet_fk_equals_dh_at_pivot_and_tip():
+    cid = pb.connect(pb.DIRECT)
+    try:
+        robot = rb.load_robot(cid, "PSM1", np.eye(4))
+        for q in _random_q(100):
+            rb.set_joints(robot, q, 0.4)
+            T = rb.link_pose(robot, robot.jaw_pivot)
+            F = fk(q)
+            assert np.abs(T[:3, 3] - F[:3, 3]).max() < 1e-6
+            assert np.abs(T[:3, :3] - F[:3, :3]).max() < 1e-5
+            assert np.abs(rb.link_pose(robot, robot.tip)[:3, 3] - tip_from_pivot(F)[:3, 3]).max() < 1e-6
+    finally:
+        pb.disconnect(cid)
+
+
+def test_yourdfpy_fk_equals_dh():
+    model = yourdfpy.URDF.load(str(URDF_DIR / "psm.urdf"))
+    for q in _random_q(20, seed=1):
+        model.update_cfg(dict(zip(JOINT_NAMES, q)) | {"jaw_1": 0.2})
+        T = model.get_transform("jaw_pivot", "rcm")
+        assert np.abs(T - fk(q)).max() < 1e-9
+
+
+def test_parallelogram_mimics_follow_pitch_and_jaws_split_the_angle():
+    cid = pb.connect(pb.DIRECT)
+    try:
+        robot = rb.load_robot(cid, "PSM1", np.eye(4))
+        for q in _random_q(10, seed=2):
+            rb.set_joints(robot, q, 0.8)
+            ins = rb.link_pose(robot, robot.links["insertion_link"])
+            front = rb.link_pose(robot, robot.links["pitch_front_link"])
+            back = rb.link_pose(robot, robot.links["pitch_back_link"])
+            top = rb.link_pose(robot, robot.links["pitch_top_link"])
+            yaw = rb.link_pose(robot, robot.links["yaw_link"])
+            # front and back bars stay parallel to the instrument, the top bar to the yaw link
+            assert np.allclose(front[:3, :3], back[:3, :3], atol=1e-6)
+            assert np.allclose(top[:3, :3], yaw[:3, :3], atol=1e-6)
+            up = -(generate.dh_joint_origins()[1] @ generate.dh_joint_origins()[2])[:3, 2]
+            assert np.allclose(front[:3, :3] @ up, -ins[:3, 2], atol=1e-6)
+            s1 = pb.getJointState(robot.body, robot.joints["jaw_1"], physicsClientId=cid)[0]
+            s2 = pb.getJointState(robot.body, robot.joints["jaw_2"], physicsClientId=cid)[0]
+            assert (s1, s2) == pytest.approx((0.4, -0.4))
+    finally:
+        pb.disconnect(cid)
+
+
+def test_missing_joint_is_named(tmp_path):
+    bad = tmp_path / "psm_bad.urdf"
+    bad.write_text((URDF_DIR / "psm.urdf").read_text().replace('joint name="wrist_yaw"', 'joint name="outer_wrist_yaw"'))
+    cid = pb.connect(pb.DIRECT)
+    try:
+        with pytest.raises(InputFileError, match="wrist_yaw"):
+            rb.load_robot(cid, "PSM1", np.eye(4), urdf=bad)
+    finally:
+        pb.disconnect(cid)
