@@ -1,0 +1,105 @@
+"""Decoding one kinematic topic during the reading pass, block by block.
+
+Blocks of raw messages go through the vectorised :mod:`ringseg.io.codec` fast path; a block that
+breaks the topic's layout is deserialised message by message with ``rosbags`` instead. Memory stays
+at the decoded numbers plus one block of raw bytes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from ringseg.errors import TopicError
+from ringseg.io.codec import JOINT_STATE, layout_for, pose_values, stamp_ns
+
+BLOCK = 4096
+
+
+class TopicDecoder:
+    """Collects one JointState or PoseStamped/TransformStamped topic: stamps (ns) and values.
+
+    After :meth:`finish`: ``stamps`` (n,) int64 header stamps in ns, ``values`` (n, k) float64
+    (JointState positions, or x y z qx qy qz qw), ``names`` the JointState names of the first message.
+    """
+
+    def __init__(self, topic: str, msgtype: str, typestore: Any, deserialize: Callable[[bytes], Any], ros1: bool):
+        self.topic, self.msgtype = topic, msgtype
+        self._typestore, self._deserialize, self._ros1 = typestore, deserialize, ros1
+        self._buf = bytearray()
+        self._lens: list[int] = []
+        self._layout = None
+        self._first: Any = None
+        self._stamps: list[np.ndarray] = []
+        self._values: list[np.ndarray] = []
+        self.names: tuple[str, ...] = ()
+        self.width = 7
+        self.fast_messages = 0
+        self.stamps = np.zeros(0, np.int64)
+        self.values = np.zeros((0, 7))
+
+    def add(self, raw: bytes) -> None:
+        if self._first is None:
+            self._start(raw)
+        self._buf += raw
+        self._lens.append(len(raw))
+        if len(self._lens) >= BLOCK:
+            self._flush()
+
+    def _start(self, raw: bytes) -> None:
+        msg = self._first = self._deserialize(raw)
+        if self.msgtype == JOINT_STATE:
+            self.names = tuple(msg.name)
+            self.width = len(msg.position)
+            if self.width == 0:
+                raise TopicError(self.topic, "JointState messages carry no joint positions")
+            if self.names and len(self.names) != self.width:
+                raise TopicError(self.topic, f"{len(self.names)} joint names but {self.width} positions")
+        self._layout = layout_for(self._typestore, msg, self.msgtype, self._ros1)
+
+    def _flush(self) -> None:
+        m = len(self._lens)
+        if not m:
+            return
+        lay = self._layout
+        decoded = None
+        if lay is not None and len(self._buf) == m * lay.size and min(self._lens) == lay.size:
+            decoded = lay.decode(np.frombuffer(self._buf, np.uint8).reshape(m, lay.size))
+        if decoded is not None:
+            self._stamps.append(stamp_ns(decoded["sec"], decoded["nsec"]))
+            self._values.append(decoded["position" if self.msgtype == JOINT_STATE else "pose"].astype(float, copy=False))
+            self.fast_messages += m
+        else:
+            self._slow_block()
+        self._buf = bytearray()
+        self._lens = []
+
+    def _slow_block(self) -> None:
+        ends = np.cumsum(self._lens)
+        stamps = np.empty(len(self._lens), np.int64)
+        values = np.empty((len(self._lens), self.width))
+        view = memoryview(self._buf)
+        for j, (end, n) in enumerate(zip(ends, self._lens)):
+            msg = self._deserialize(bytes(view[end - n:end]))
+            stamps[j] = int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
+            if self.msgtype == JOINT_STATE:
+                if tuple(msg.name) != self.names or len(msg.position) != self.width:
+                    raise TopicError(self.topic, f"joint names or count change within the topic "
+                                                 f"(first {list(self.names)}, later {list(msg.name)})")
+                values[j] = msg.position
+            else:
+                values[j] = pose_values(msg, self.msgtype)
+        self._stamps.append(stamps)
+        self._values.append(values)
+
+    def finish(self) -> TopicDecoder:
+        self._flush()
+        if self._stamps:
+            self.stamps = np.concatenate(self._stamps)
+            self.values = np.concatenate(self._values)
+        else:
+            self.values = np.zeros((0, self.width))
+        self._stamps, self._values = [], []
+        return self

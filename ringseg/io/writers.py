@@ -1,0 +1,196 @@
+"""``write_recording``: a :class:`~ringseg.model.Trace` (and RGB-D frames) -> a bag with dVRK 2.x topics.
+
+Formats (``fmt`` or from the path): ``"ros1"`` for ``*.bag``; ``"mcap"`` for ``*.mcap`` (one MCAP file
+with ROS 2 CDR messages, what ``ros2 bag record -s mcap`` puts inside its folder); ``"ros2-mcap"``
+(a path without a suffix: a ROS 2 bag folder with ``metadata.yaml``) and ``"ros2-sqlite3"``.
+
+Header stamps and log times are ``WRITE_EPOCH_NS + (t - trace.time[0])``: a written recording starts
+at the same instant as a real one would (2023-11-14), and reading it back gives ``time - time[0]``.
+Kinematic messages are serialised vectorised (:mod:`ringseg.io.codec`) and checked against
+``rosbags``' own serialiser on the first and last message of every topic.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from rosbags.rosbag1 import Writer as Writer1
+from rosbags.rosbag2 import StoragePlugin, Writer as Writer2
+from rosbags.typesys import Stores, get_typestore
+
+from ringseg.atomic import atomic_path
+from ringseg.errors import InputFileError, ParameterError
+from ringseg.io.codec import layout_for
+from ringseg.io.messages import camera_messages, joint_state, pose_stamped, stamp_msg
+from ringseg.io.validate import check_frames, check_trace
+from ringseg.labels import labels_path_for, parse_segments, write_labels
+from ringseg.model import JOINT_NAMES, RGBDFrame, Trace
+
+WRITE_EPOCH_NS = 1_700_000_000 * 1_000_000_000
+FORMATS = ("ros1", "mcap", "ros2-mcap", "ros2-sqlite3")
+#: frame ids written in headers: measured_cp is in the board frame for twin recordings (docs/conventions.md).
+BASE_FRAME, LOCAL_FRAME = "board", "{arm}_rcm"
+
+
+def format_for(path: str | Path, fmt: str | None = None) -> str:
+    """The output format for ``path``: ``fmt`` when given, else from the suffix (see the module docstring)."""
+    if fmt is not None:
+        if fmt not in FORMATS:
+            raise ParameterError("fmt", f"expected one of {', '.join(FORMATS)}, got {fmt!r}")
+        return fmt
+    suffix = Path(path).suffix.lower()
+    if suffix == ".bag":
+        return "ros1"
+    if suffix == ".mcap":
+        return "mcap"
+    if suffix == "":
+        return "ros2-mcap"
+    raise ParameterError(str(path), "expected a .bag or .mcap file, or a folder name without a suffix "
+                                    "(ROS 2 bag folder); or give fmt=")
+
+
+def _kinematic_topics(trace: Trace, stamps: np.ndarray, typestore: Any, ros1: bool) -> list[tuple[str, str, np.ndarray]]:
+    """(topic, msgtype, (n, L) uint8 serialised messages) for every arm quantity present."""
+    out = []
+    zero = stamp_msg(typestore, 0)
+    for arm, a in trace.arms.items():
+        items: list[tuple[str, Any, str, dict[str, np.ndarray]]] = []
+        if a.joints is not None:
+            items.append((f"/{arm}/measured_js", joint_state(typestore, zero, JOINT_NAMES, 6),
+                          "sensor_msgs/msg/JointState", {"position": a.joints}))
+        if a.jaw is not None:
+            items.append((f"/{arm}/jaw/measured_js", joint_state(typestore, zero, ("jaw",), 1),
+                          "sensor_msgs/msg/JointState", {"position": a.jaw[:, None]}))
+        if a.position is not None and a.orientation is not None:
+            items.append((f"/{arm}/measured_cp", pose_stamped(typestore, zero, BASE_FRAME),
+                          "geometry_msgs/msg/PoseStamped", {"pose": np.hstack([a.position, a.orientation])}))
+        if a.local_position is not None and a.local_orientation is not None:
+            items.append((f"/{arm}/local/measured_cp", pose_stamped(typestore, zero, LOCAL_FRAME.format(arm=arm)),
+                          "geometry_msgs/msg/PoseStamped",
+                          {"pose": np.hstack([a.local_position, a.local_orientation])}))
+        for topic, template, msgtype, fields in items:
+            lay = layout_for(typestore, template, msgtype, ros1)
+            assert lay is not None, msgtype
+            fields = dict(fields, sec=stamps // 1_000_000_000, nsec=stamps % 1_000_000_000)
+            if "seq" in lay.fields:
+                fields["seq"] = np.arange(len(stamps))
+            buf = lay.encode(fields)
+            _check_against_rosbags(typestore, template, msgtype, ros1, buf, fields, topic)
+            out.append((topic, msgtype, buf))
+    return out
+
+
+def _check_against_rosbags(typestore: Any, template: Any, msgtype: str, ros1: bool, buf: np.ndarray,
+                           fields: dict[str, np.ndarray], topic: str) -> None:
+    """The vectorised bytes of the first and last message must equal ``rosbags``' serialisation."""
+    import dataclasses
+
+    serialize = typestore.serialize_ros1 if ros1 else typestore.serialize_cdr
+    for i in {0, len(buf) - 1}:
+        stamp = stamp_msg(typestore, int(fields["sec"][i]) * 1_000_000_000 + int(fields["nsec"][i]))
+        header = dataclasses.replace(template.header, stamp=stamp)
+        if "seq" in fields:
+            header = dataclasses.replace(header, seq=int(fields["seq"][i]))
+        if "position" in fields:
+            msg = dataclasses.replace(template, header=header, position=np.asarray(fields["position"][i], float))
+        else:
+            p = np.asarray(fields["pose"][i], float)
+            T = typestore.types
+            pose = T["geometry_msgs/msg/Pose"](position=T["geometry_msgs/msg/Point"](x=p[0], y=p[1], z=p[2]),
+                                               orientation=T["geometry_msgs/msg/Quaternion"](x=p[3], y=p[4], z=p[5],
+                                                                                             w=p[6]))
+            msg = dataclasses.replace(template, header=header, pose=pose)
+        if bytes(serialize(msg, msgtype)) != buf[i].tobytes():
+            raise RuntimeError(f"{topic}: vectorised serialisation differs from rosbags' (message {i})")
+
+
+def write_recording(trace: Trace, path: str | Path, *, frames: Iterable[RGBDFrame] = (), fmt: str | None = None) -> Path:
+    """Write ``trace`` (and camera ``frames``) as a recording with dVRK 2.x topics; returns the path.
+
+    Topics per arm present: ``/PSMn/measured_js`` (6 joints, dVRK >= 2.3 names),
+    ``/PSMn/jaw/measured_js``, ``/PSMn/measured_cp``, ``/PSMn/local/measured_cp``; frames as
+    ``/camera/color/image_raw`` (rgb8), ``/camera/aligned_depth_to_color/image_raw`` (16UC1 mm) and
+    ``/camera/color/camera_info`` at each frame's own stamp. Written atomically (nothing is left
+    behind on error); the labels sidecar is written when ``trace.segments`` is set.
+    """
+    path = Path(path)
+    fmt = format_for(path, fmt)
+    frames = list(frames)
+    check_trace(trace, str(path))
+    check_frames(frames, str(path))
+    if trace.segments is not None:
+        parse_segments({"segments": [s.to_dict() for s in trace.segments]}, str(labels_path_for(path)))
+    if path.is_dir() or (fmt.startswith("ros2") and path.exists()):
+        raise InputFileError(path, "exists already; a recording folder is never overwritten (remove it first)")
+    ros1 = fmt == "ros1"
+    typestore = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
+    t0 = float(trace.time[0])
+    stamps = WRITE_EPOCH_NS + np.round((trace.time - t0) * 1e9).astype(np.int64)
+    topics = _kinematic_topics(trace, stamps, typestore, ros1)
+    cams = camera_messages(typestore, frames, [WRITE_EPOCH_NS + int(round((f.time - t0) * 1e9)) for f in frames], ros1)
+    with atomic_path(path, suffix="" if fmt.startswith("ros2") else None) as tmp:
+        if ros1:
+            _write_ros1(tmp, typestore, stamps, topics, cams)
+        elif fmt == "mcap":
+            with tempfile.TemporaryDirectory(dir=path.parent, prefix=f".{path.name}.") as d:
+                inner = Path(d) / "bag"
+                _write_ros2(inner, typestore, stamps, topics, cams, StoragePlugin.MCAP)
+                os.replace(inner / "bag.mcap", tmp)
+        else:
+            plugin = StoragePlugin.MCAP if fmt == "ros2-mcap" else StoragePlugin.SQLITE3
+            _write_ros2(tmp, typestore, stamps, topics, cams, plugin)
+    if trace.segments is not None:
+        write_labels(labels_path_for(path), trace.segments)
+    return path
+
+
+def _merged(stamps: np.ndarray, topics: Sequence, cams: Sequence) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Write order over all messages: (timestamp, source, row) sorted by time then source index."""
+    n = len(stamps)
+    ts = [np.broadcast_to(stamps, (len(topics), n)).ravel(), np.array([c[2] for c in cams], np.int64)]
+    src = [np.repeat(np.arange(len(topics)), n), len(topics) + np.arange(len(cams))]
+    row = [np.tile(np.arange(n), len(topics)), np.zeros(len(cams), np.int64)]
+    ts_, src_, row_ = (np.concatenate(x) for x in (ts, src, row))
+    order = np.lexsort((src_, ts_))
+    return ts_[order], src_[order], row_[order]
+
+
+def _write_all(writer: Any, conns: list, stamps: np.ndarray, topics: Sequence, cams: Sequence) -> None:
+    ts, src, row = _merged(stamps, topics, cams)
+    bufs = [b for _, _, b in topics]
+    k = len(topics)
+    write = writer.write
+    for t, s, r in zip(ts.tolist(), src.tolist(), row.tolist()):
+        if s < k:
+            write(conns[s], t, bufs[s][r].tobytes())
+        else:
+            write(conns[s], t, cams[s - k][3])
+
+
+def _connections(add: Any, typestore: Any, topics: Sequence, cams: Sequence) -> list:
+    by_topic: dict[str, Any] = {}
+    conns = []
+    for topic, msgtype, *_ in list(topics) + list(cams):
+        if topic not in by_topic:
+            by_topic[topic] = add(topic, msgtype, typestore=typestore)
+        conns.append(by_topic[topic])
+    return conns
+
+
+def _write_ros1(tmp: Path, typestore: Any, stamps: np.ndarray, topics: Sequence, cams: Sequence) -> None:
+    with Writer1(tmp) as w:
+        conns = _connections(lambda t, m, typestore: w.add_connection(t, m, typestore=typestore,
+                                                                      callerid="/ringseg"), typestore, topics, cams)
+        _write_all(w, conns, stamps, topics, cams)
+
+
+def _write_ros2(tmp: Path, typestore: Any, stamps: np.ndarray, topics: Sequence, cams: Sequence,
+                plugin: StoragePlugin) -> None:
+    with Writer2(tmp, version=9, storage_plugin=plugin) as w:
+        conns = _connections(w.add_connection, typestore, topics, cams)
+        _write_all(w, conns, stamps, topics, cams)

@@ -1,0 +1,100 @@
+"""ROS 1 / ROS 2 readers on the real dVRK bag, and writer round trips (both formats, with camera frames)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ringseg.cli.info import example_trace
+from ringseg.io import read_recording, rgbd_frame_at, write_recording
+from ringseg.io.codec import layout_for
+from ringseg.io.messages import joint_state, pose_stamped, stamp_msg
+from ringseg.model import JOINT_NAMES_LEGACY
+from tests.conftest import shared_path
+
+REAL_BAG = ("dvrk", "pitch_exp_traj_01_test_cropped.bag")
+
+
+@pytest.fixture(scope="module")
+def example():
+    return example_trace(seconds=3.0, frames_hz=2.0)
+
+
+def test_real_bag_reads_as_one_arm_psm2():
+    tr = read_recording(shared_path(*REAL_BAG))
+    assert list(tr.arms) == ["PSM2"]
+    arm = tr.arms["PSM2"]
+    assert len(tr.time) == 3420 and arm.joints.shape == (3420, 6)
+    assert tr.duration == pytest.approx(34.4, abs=0.05)
+    assert (len(tr.time) - 1) / tr.duration == pytest.approx(99.3, abs=0.5)
+    assert arm.joint_names_recorded == JOINT_NAMES_LEGACY
+    assert tr.source.dvrk_version == "2.x (<= 2.2 joint names)"
+    assert arm.has_cartesian and not arm.has_jaw
+    assert "PSM2: jaw" in tr.source.missing and "PSM1: arm absent" in tr.source.missing
+    assert tr.source.used_topics == {"PSM2/joints": "/PSM2/measured_js", "PSM2/cp": "/PSM2/measured_cp"}
+    assert tr.source.topics["/PSM2/measured_cv"] == ("geometry_msgs/msg/TwistStamped", 3421)
+    # every pose is paired with a stamp within one period, quaternions unit and sign-continuous
+    assert 0 < tr.source.pairing_max_offset_s < 0.011
+    assert np.allclose(np.linalg.norm(arm.orientation, axis=1), 1.0, atol=1e-6)
+    assert (np.einsum("ij,ij->i", arm.orientation[1:], arm.orientation[:-1]) > 0).all()
+    assert np.all(np.diff(tr.time) > 0) and tr.time[0] == 0.0
+
+
+def test_real_bag_setpoint_topics():
+    tr = read_recording(shared_path(*REAL_BAG), source="setpoint")
+    assert tr.source.used_topics["PSM2/joints"] == "/PSM2/setpoint_js"
+    measured = read_recording(shared_path(*REAL_BAG))
+    # setpoint and measured joints of a tracking arm stay close, but are not the same numbers
+    d = np.abs(tr.arms["PSM2"].joints[:3000] - measured.arms["PSM2"].joints[:3000])
+    assert 0 < np.median(d) < 0.02
+
+
+@pytest.mark.parametrize("name", ["run.bag", "run.mcap", "run_folder"])
+def test_round_trip_two_arms_with_frames(tmp_path, example, name):
+    trace, frames = example
+    out = write_recording(trace, tmp_path / name, frames=frames)
+    back = read_recording(out)
+    assert back.source.format == {"run.bag": "ros1", "run.mcap": "mcap", "run_folder": "ros2-mcap"}[name]
+    np.testing.assert_allclose(back.time, trace.time, atol=1e-9, rtol=0)
+    for arm in ("PSM1", "PSM2"):
+        a, b = trace.arms[arm], back.arms[arm]
+        for field in ("joints", "jaw", "position", "orientation", "local_position", "local_orientation"):
+            np.testing.assert_array_equal(getattr(b, field), getattr(a, field), err_msg=f"{arm}.{field}")
+    assert back.segments == trace.segments
+    assert back.source.missing == () and back.source.gaps == () and back.source.warnings == ()
+    assert back.source.dvrk_version == "2.x (>= 2.3 joint names)"
+    kinds = {s.topic: s.kind for s in back.cameras}
+    assert kinds == {"/camera/aligned_depth_to_color/image_raw": "depth", "/camera/color/camera_info": "camera_info",
+                     "/camera/color/image_raw": "color"}
+    for f in (frames[0], frames[-1]):
+        got = rgbd_frame_at(back, f.time + 0.01)
+        assert got.time == pytest.approx(f.time, abs=1e-9)
+        np.testing.assert_array_equal(got.rgb, f.rgb)
+        np.testing.assert_allclose(got.depth_m, f.depth_m, atol=0.0005 + 1e-7)  # 16UC1 keeps millimetres
+        assert got.intrinsics == f.intrinsics and got.board_from_camera is None
+
+
+def test_vectorised_layout_matches_rosbags(tmp_path):
+    from rosbags.typesys import Stores, get_typestore
+
+    for store, ros1 in ((Stores.ROS1_NOETIC, True), (Stores.ROS2_HUMBLE, False)):
+        ts = get_typestore(store)
+        for msg, mt in ((joint_state(ts, stamp_msg(ts, 0), ("a", "bb", "ccc"), 3), "sensor_msgs/msg/JointState"),
+                        (pose_stamped(ts, stamp_msg(ts, 0), "board"), "geometry_msgs/msg/PoseStamped")):
+            lay = layout_for(ts, msg, mt, ros1)
+            raw = np.frombuffer(bytes((ts.serialize_ros1 if ros1 else ts.serialize_cdr)(msg, mt)), np.uint8)
+            dec = lay.decode(raw[None])
+            assert dec is not None and dec["sec"][0, 0] == 0
+            broken = raw.copy()
+            broken[-1 if ros1 else 12] ^= 0xFF  # a structural byte (frame id / name) differs: refused
+            if lay.mask[len(raw) - 1 if ros1 else 12]:
+                assert lay.decode(broken[None]) is None
+
+
+def test_rgbd_frame_at_names_the_missing_topic(tmp_path, example):
+    trace, _ = example
+    back = read_recording(write_recording(trace, tmp_path / "nocam.bag"))
+    from ringseg.errors import TopicError
+
+    with pytest.raises(TopicError, match="no colour image topic"):
+        rgbd_frame_at(back, 1.0)
