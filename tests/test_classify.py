@@ -1,0 +1,86 @@
+"""Prototype and unsupervised classifiers on distance matrices with known structure."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ringseg.classify import (PrototypeClassifier, UnsupervisedClassifier, match_clusters, otsu_threshold,
+                              reference_seeds, split_short)
+from ringseg.distance import Distances
+from ringseg.errors import ParameterError
+
+
+def _distances(points: np.ndarray, bools: np.ndarray) -> Distances:
+    de = np.linalg.norm(points[:, None] - points[None], axis=2)
+    dh = (bools[:, None] != bools[None]).mean(axis=2)
+    return Distances(de, dh, float(de.max()) or 1.0, float(dh.max()) or 1.0)
+
+
+def test_otsu_split_on_durations():
+    d = np.array([1.0, 1.2, 0.8, 5.0, 6.0, 7.0])
+    assert otsu_threshold(d) == pytest.approx(np.sqrt(1.2 * 5.0))
+    assert split_short(d).tolist() == [True, True, True, False, False, False]
+    assert split_short(d, 0.9).tolist() == [False, False, True, False, False, False]
+    assert not split_short(d, "none").any()
+    still = np.array([False, False, False, False, True, False])
+    assert split_short(d, still=still).tolist() == [True, True, True, False, True, False]
+    with pytest.raises(ParameterError):
+        split_short(d, "sometimes")
+
+
+def test_prototype_nearest_seed_short_on_booleans_only():
+    # long segments 0-3 in two kinematic groups; short segments 4-7 whose kinematics are all
+    # alike but whose Booleans split them into two groups
+    pts = np.array([[0, 0], [0.1, 0], [5, 5], [5.1, 5], [9, 9], [9, 9], [9, 9], [9, 9]], float)
+    bools = np.array([[0, 0], [0, 0], [1, 1], [1, 1], [1, 0], [1, 0], [0, 1], [0, 1]], bool)
+    d = _distances(pts, bools)
+    short = np.array([False] * 4 + [True] * 4)
+    seeds = {"move_ring": 0, "move_peg": 2, "grasp": 4, "release": 6}
+    clf = PrototypeClassifier(k=3).fit(d, short, seeds)
+    assert clf.labels_.tolist() == ["move_ring", "move_ring", "move_peg", "move_peg",
+                                    "grasp", "grasp", "release", "release"]
+    assert clf.distance_[0] == 0.0 and clf.distance_[5] == 0.0
+    assert clf.ranking_["move_ring"].tolist() == [0, 1]
+    # the f1-only baseline cannot tell the short segments apart: the tie goes to the first seed
+    base = PrototypeClassifier(features="f1").fit(d, short, seeds)
+    assert base.labels_[4:].tolist() == ["grasp"] * 4
+
+
+def test_prototype_k_caps_the_retrieved_list():
+    pts = np.array([[0.0], [1.0], [2.0], [3.0]])
+    d = _distances(pts, np.zeros((4, 1), bool))
+    clf = PrototypeClassifier(k=2).fit(d, np.zeros(4, bool), {"move_ring": 0})
+    assert clf.ranking_["move_ring"].tolist() == [0, 1]
+    pruned = PrototypeClassifier(prune_below_mean=True).fit(d, np.zeros(4, bool), {"move_ring": 0})
+    assert pruned.ranking_["move_ring"].tolist() == [0, 1]  # mean distance 1.5/3 = 0.5: 2 and 3 are farther
+    with pytest.raises(ParameterError):
+        PrototypeClassifier().fit(d, np.zeros(4, bool), {})
+
+
+def test_unsupervised_finds_groups_and_matching_names_them():
+    rng = np.random.default_rng(0)
+    centres = np.array([[0, 0], [10, 0], [0, 10]], float)
+    pts = np.repeat(centres, 4, axis=0) + rng.normal(0, 0.2, (12, 2))
+    d = _distances(pts, np.zeros((12, 1), bool))
+    clf = UnsupervisedClassifier(n_clusters_long=3, n_clusters_short=0).fit(d, np.zeros(12, bool))
+    groups = clf.labels_
+    assert len(set(groups.tolist())) == 3
+    assert all(len(set(groups[i:i + 4].tolist())) == 1 for i in (0, 4, 8))
+    truth = ["move_ring"] * 4 + ["move_peg"] * 4 + ["move_center"] * 4
+    names = match_clusters(groups, truth)
+    assert [names[g] for g in groups] == truth
+    for g, m in clf.medoids_.items():
+        assert groups[m] == g
+
+
+def test_match_clusters_one_to_one_leaves_extras_unnamed():
+    names = match_clusters(np.array([0, 0, 1, 2]), ["a", "a", "a", "b"])
+    assert names[0] == "a" and names[2] == "b" and names[1] == "cluster1"
+
+
+def test_reference_seeds_first_occurrence_in_reference_execution():
+    labels = ["release", "move_ring", "grasp", "move_ring", "release", "move_center"]
+    execution = [0, 0, 0, 1, 1, 1]
+    seeds = reference_seeds(labels, execution, 1, ["move_ring", "release", "grasp", "move_center", "extract"])
+    assert seeds == {"move_ring": 3, "release": 4, "grasp": 2, "move_center": 5}

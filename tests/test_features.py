@@ -1,0 +1,100 @@
+"""f1, f2, f3 and the mixed distance on cases with known answers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ringseg.distance import compute_distances
+from ringseg.errors import ParameterError
+from ringseg.features import (F2_KINDS, FeatureParams, SegmentFeatures, arrange_f1, f2_from_atoms,
+                              polynomial_coefficients, segment_features)
+
+
+def test_polynomial_coefficients_recover_a_known_polynomial_from_time_zero():
+    t = np.linspace(10.0, 12.0, 201)  # time starts at 10 s: coefficients are in s from the start
+    s = t - 10.0
+    y = np.stack([1 + 2 * s - 0.5 * s ** 5, 0.3 * s ** 2], axis=1)
+    c = polynomial_coefficients(t, y, 5)
+    assert c.shape == (2, 6)
+    assert np.allclose(c[0], [-0.5, 0, 0, 0, 2, 1], atol=1e-8)   # highest degree first
+    assert np.allclose(c[1], [0, 0, 0, 0.3, 0, 0], atol=1e-8)
+
+
+def test_too_few_samples_lower_the_degree():
+    t = np.array([0.0, 0.1, 0.2])
+    c = polynomial_coefficients(t, np.array([[1.0], [2.0], [3.0]]), 5)
+    assert np.allclose(c[0], [0, 0, 0, 0, 10.0, 1.0])
+
+
+def test_arm_invariance_only_slot_two_moves():
+    coef = np.arange(16 * 6, dtype=float).reshape(16, 6)
+    f = arrange_f1(coef, np.array([False, True])).reshape(16, 6)
+    assert np.array_equal(f[:8], coef[8:]) and np.all(f[8:] == 0)
+    f = arrange_f1(coef, np.array([True, False])).reshape(16, 6)
+    assert np.array_equal(f[:8], coef[:8]) and np.all(f[8:] == 0)
+    f = arrange_f1(coef, np.array([True, True])).reshape(16, 6)
+    assert np.array_equal(f, coef)
+
+
+def test_f2_counts_arms_ignores_colours_and_reachable():
+    atoms = {("at", "PSM2", "ring", "red"), ("closed_gripper", "PSM1"), ("closed_gripper", "PSM2"),
+             ("in_hand", "PSM2", "ring", "blue"), ("on", "green", "grey1"), ("on", "red", "grey2"),
+             ("reachable", "PSM1", "ring", "red"), ("at_center", "PSM1")}
+    f2 = f2_from_atoms(atoms).reshape(6, 2)
+    want = {"at_ring": [1, 0], "at_peg": [0, 0], "in_hand": [1, 0], "on": [1, 1],
+            "closed_gripper": [1, 1], "at_center": [1, 0]}
+    assert f2.astype(int).tolist() == [want[k] for k in F2_KINDS]
+    # the same situation with the arms swapped and other colours gives the same f2
+    swapped = {("at", "PSM1", "ring", "blue"), ("closed_gripper", "PSM1"), ("closed_gripper", "PSM2"),
+               ("in_hand", "PSM1", "ring", "red"), ("on", "blue", "red"), ("on", "yellow", "grey0"),
+               ("at_center", "PSM2")}
+    assert np.array_equal(f2_from_atoms(swapped), f2.reshape(-1))
+    assert f2_from_atoms(None).tolist() == [False] * 12
+
+
+def _trace():
+    t = np.arange(0.0, 10.0, 0.01)
+    v = np.zeros((len(t), 16))
+    v[:, 0] = np.clip(t - 2.0, 0, 3) / 3.0      # PSM1 x moves between 2 and 5 s
+    v[:, 15] = np.where(t > 7.0, 1.0, 0.2)      # PSM2 jaw opens at 7 s
+    return t, v
+
+
+def test_segment_features_f3_and_moving_arm_first():
+    t, v = _trace()
+    feats = segment_features(t, v, [(0.0, 2.0), (2.0, 5.0), (5.0, 9.99)], [None, None, None])
+    assert feats.f3[0].tolist() == [False] * 16
+    assert feats.f3[1].tolist() == [True] + [False] * 15
+    # segment 3: only PSM2 (slot 2) moves; its jaw goes first, as slot 1's jaw
+    assert feats.f3[2].tolist() == [False] * 7 + [True] + [False] * 8
+    assert feats.acting.tolist() == [[False, False], [True, False], [False, True]]
+    assert np.all(feats.f1[0] == 0)
+    assert np.all(feats.f1[2].reshape(16, 6)[8:] == 0)
+    assert np.allclose(feats.duration, [2.0, 3.0, 4.99])
+
+
+def test_identical_segments_are_at_distance_zero_and_distances_are_normalised():
+    t, v = _trace()
+    a = segment_features(t, v, [(2.0, 5.0)], [{("closed_gripper", "PSM1")}])
+    b = segment_features(t + 100.0, v, [(102.0, 105.0)], [{("closed_gripper", "PSM2")}])
+    c = segment_features(t, v, [(5.0, 9.99)], [None])
+    feats = SegmentFeatures.concatenate([a, b, c])
+    d = compute_distances(feats)
+    mixed = d.mixed()
+    assert mixed[0, 1] == pytest.approx(0.0, abs=1e-9)
+    assert np.allclose(np.diag(mixed), 0.0)
+    assert np.allclose(mixed, mixed.T)
+    assert d.kinematic().max() == pytest.approx(1.0) and d.boolean().max() == pytest.approx(1.0)
+    # hamming = fraction of the 28 Booleans that differ
+    diff = (feats.booleans[0] != feats.booleans[2]).sum()
+    assert d.hamming[0, 2] == pytest.approx(diff / 28)
+    assert mixed[0, 2] == pytest.approx(np.sqrt(d.kinematic()[0, 2] ** 2 + d.boolean()[0, 2] ** 2))
+
+
+def test_feature_parameters_are_checked():
+    with pytest.raises(ParameterError):
+        FeatureParams(f3_tolerance=1.5).check()
+    t, v = _trace()
+    with pytest.raises(ParameterError, match="one fluent set per segment"):
+        segment_features(t, v, [(0.0, 2.0)], [])
