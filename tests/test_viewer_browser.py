@@ -6,6 +6,7 @@ One page is built and loaded once per module; the checks share it.
 from __future__ import annotations
 
 import json
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -19,43 +20,59 @@ if missing:
     pytest.skip(f"headless Chromium not available: {missing} missing (.ci/run installs them)",
                 allow_module_level=True)
 
-from ringseg.model import Segment  # noqa: E402
-from viewer.animation import Motion  # noqa: E402
-from viewer.page import PageInput, write_page  # noqa: E402
-from viewer.scene import RGB, SceneGeometry  # noqa: E402
+from ringseg.model import ArmTrace, Segment, Trace  # noqa: E402
+from viewer.page import write_page  # noqa: E402
+from viewer.scene import RGB  # noqa: E402
 from viewer.timeline import labels_at  # noqa: E402
 
 T_SEEK = 12.5
 
 
-def _synthetic_input() -> PageInput:
+def _joint_path(t: np.ndarray, phase: float) -> np.ndarray:
+    """A smooth joint trajectory inside the PSM's limits: (n, 6)."""
+    return np.column_stack([0.3 * np.sin(0.4 * t + phase), 0.25 * np.sin(0.3 * t + phase), 0.12 + 0.02 * np.sin(t),
+                            0.8 * np.sin(0.5 * t), 0.4 * np.sin(0.7 * t + phase), 0.3 * np.sin(0.6 * t)])
+
+
+def _input():
+    """A 20 s two-arm trace at 100 Hz in the default scene, replayed by hand: FK for the jaw pivots, the red
+    ring lifted and put down, the yellow one hidden after 10 s."""
+    from ringseg.cli.view import build_input
+    from twin.kinematics import fk
+    from twin.scene import default_scene
+
+    scene = default_scene()
     t = np.arange(0.0, 20.0, 0.01)
-    piv = np.tile(np.eye(4), (len(t), 1, 1))
-    piv[:, 0, 3], piv[:, 1, 3], piv[:, 2, 3] = 0.05 * np.sin(t), 0.05, 0.05
-    rings = {c: np.tile([x, 0.02, 0.03, 0, 0, 0, 1.0], (len(t), 1))
-             for c, x in zip(("red", "green", "blue", "yellow"), (-0.06, -0.02, 0.02, 0.06))}
-    rings["red"][:, 2] = 0.03 + 0.02 * np.sin(t)
-    rings["yellow"][t > 10, :] = np.nan  # hidden from 10 s on
-    scene = SceneGeometry(board_size=(0.3, 0.2, 0.01), pegs={"red": np.array([-0.06, -0.05, 0.03])},
-                          peg_radius=0.003, ring_radius=0.01, ring_tube=0.002,
-                          rings=("red", "green", "blue", "yellow"), board_from_rcm={"PSM1": np.eye(4)})
+    arms, pivots = {}, {}
+    for k, (arm, T) in enumerate(scene.board_from_rcm.items()):
+        q = _joint_path(t, 0.7 * k)
+        jaw = 0.5 + 0.4 * np.sin(t)
+        arms[arm] = ArmTrace(name=arm, joints=q, jaw=jaw)
+        pivots[arm] = T @ fk(q)
+    rings = {}
+    for c in scene.layout:
+        rings[c] = np.tile(np.r_[scene.initial_ring_center(c), 0, 0, 0, 1.0], (len(t), 1))
+    rings["red"][:, 2] += 0.02 * (1 - np.cos(t)) / 2
+    rings["yellow"][t > 10, :] = np.nan
+    truth = (Segment(0, 6, "PSM1", "move_ring"), Segment(6, 20, "PSM1", "extract"))
+    trace = Trace(time=t, arms=arms, segments=truth)
     ident = (Segment(0, 5, "PSM1", "move_ring"), Segment(5, 12.6, "PSM1", "grasp"),
              Segment(0, 20, "PSM2", "move_center"))
-    truth = (Segment(0, 6, "PSM1", "move_ring"), Segment(6, 20, "PSM1", "extract"))
-    return PageInput(title="run <b>&amp;</b>.bag", motion=Motion(time=t, jaw_pivot={"PSM1": piv}, rings=rings),
-                     scene=scene, identified=ident, truth=truth)
+    rep = SimpleNamespace(time=t, rings=rings, jaw_pivot=pivots)
+    inp = build_input("run <b>&amp;</b>.bag", trace, scene, rep, ident, 30.0)
+    return inp, pivots
 
 
 @pytest.fixture(scope="module")
 def page(tmp_path_factory):
-    inp = _synthetic_input()
+    inp, pivots = _input()
     path = tmp_path_factory.mktemp("viewer") / "replay.html"
     write_page(path, inp)
     with browser.chromium(900, 700) as driver:
         browser.requests_made(driver), browser.console_errors(driver)  # drop the start page's logs
         driver.get(path.as_uri() + f"#t={T_SEEK}")
         state = browser.wait_ready(driver)
-        yield {"driver": driver, "state": state, "input": inp, "path": path,
+        yield {"driver": driver, "state": state, "input": inp, "path": path, "pivots": pivots,
                "requests": browser.requests_made(driver, path.as_uri()), "errors": browser.console_errors(driver)}
 
 
@@ -75,8 +92,9 @@ def test_hash_time_opens_there_with_the_labels_of_that_time(page):
     assert s["rings"]["yellow"] is None  # hidden after 10 s
     red = inp.motion.rings["red"][int(T_SEEK / 0.01)]
     assert np.allclose(s["rings"]["red"], red[:3], atol=1e-4)
-    piv = inp.motion.jaw_pivot["PSM1"][int(T_SEEK / 0.01)]
-    assert np.allclose(s["jaw_pivot"]["PSM1"], piv[:3, 3], atol=1e-3)
+    for arm in ("PSM1", "PSM2"):  # read back from the URDF arm's jaw_pivot node, vs numpy DH FK
+        fk = page["pivots"][arm][int(T_SEEK / 0.01)]
+        assert np.linalg.norm(np.subtract(s["jaw_pivot"][arm], fk[:3, 3])) < 1e-3
 
 
 def _colour_mask(img: np.ndarray, rgb) -> np.ndarray:
@@ -109,5 +127,7 @@ def test_seek_moves_the_scene(page):
     s = d.execute_script("return window.ringseg.seek(3.0) && window.ringseg.state()")
     assert s["t"] == 3.0 and s["labels"]["PSM1"] == "move_ring"
     assert s["rings"]["yellow"] is not None
-    assert np.allclose(s["jaw_pivot"]["PSM1"][0], 0.05 * np.sin(3.0), atol=1e-4)
+    for arm in ("PSM1", "PSM2"):
+        fk = page["pivots"][arm][300]
+        assert np.linalg.norm(np.subtract(s["jaw_pivot"][arm], fk[:3, 3])) < 1e-3
     json.dumps(s)

@@ -247,7 +247,9 @@ def scene_spec(scene: SceneGeometry) -> dict[str, Any]:
     lx, ly, _ = scene.board_size
     span = float(max(lx, ly))
     presets: dict[str, Any] = {
-        "overview": {"position": [0.0, -1.1 * span, 0.9 * span], "target": [0.0, 0.0, 0.0], "up": [0, 0, 1]},
+        # from the -x end, above: the arms stand left and right, the board's middle stays clear
+        "overview": {"position": [-0.9 * span, 0.0, 0.8 * span], "target": [0.0, 0.0, 0.0], "up": [0, 0, 1],
+                     "fov": 45.0},
     }
     if scene.board_from_camera is not None:
         T = np.asarray(scene.board_from_camera, dtype=float)

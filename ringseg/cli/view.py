@@ -1,15 +1,136 @@
-"""`ringseg view` (argument definitions and the glue to the implementation)."""
+"""`ringseg view`: a self-contained browser replay of a recording and its result (see docs/viewer.md).
+
+The glue between ``ringseg`` (the recording, its labels, the result), ``twin`` (scene, replay, joint
+limits, URDF) and ``viewer`` (the page and the live server).
+"""
 
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
+from typing import Any
 
-from ringseg.errors import RingsegError
+import numpy as np
+
+from ringseg.errors import InputFileError, ParameterError
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("args", nargs="*")
+    p.add_argument("recording", help="the recording (bag folder or file) to replay")
+    p.add_argument("--result", help="result.json of `ringseg identify` (identified segments)")
+    p.add_argument("--scene", help="scene file (default: the one beside the recording, else the default scene)")
+    p.add_argument("--out", required=True, help="the HTML file to write (replay.html)")
+    p.add_argument("--fps", type=float, default=30.0, help="animation frames per second, at most 30 (default 30)")
+    p.add_argument("--live", action="store_true",
+                   help="also serve the scene through meshcat's own server on localhost until Ctrl-C")
+    p.add_argument("--live-seconds", type=float, default=None, help=argparse.SUPPRESS)  # tests: stop after this
+
+
+def scene_geometry(scene: Any):
+    """A :class:`twin.scene.Scene` as the viewer's :class:`viewer.scene.SceneGeometry`."""
+    from viewer.scene import SceneGeometry
+
+    fov = float(np.degrees(2 * np.arctan2(scene.camera.height / 2, scene.camera.fy)))
+    return SceneGeometry(board_size=tuple(float(v) for v in scene.plate_size),
+                         pegs={k: np.asarray(v, dtype=float) for k, v in scene.pegs.items()},
+                         peg_radius=float(scene.peg_radius), ring_radius=float(scene.ring_radius),
+                         ring_tube=float(scene.tube_radius), rings=tuple(scene.layout),
+                         board_from_rcm=dict(scene.board_from_rcm), board_from_camera=scene.board_from_camera,
+                         camera_fov_deg=fov)
+
+
+def arm_joint_track(actuated: tuple[str, ...], joints: np.ndarray, jaw: np.ndarray | None) -> np.ndarray:
+    """(n, len(actuated)) URDF joint values drawn for an arm, clamped as the twin draws them.
+
+    ``joints`` (n, 6) in ``JOINT_NAMES`` order; ``jaw`` (n,) total opening (rad) or None (closed).
+    The first jaw joint turns by half the opening; mimic joints are posed by the page.
+    """
+    from ringseg.model import JOINT_NAMES
+    from twin.kinematics import JAW_LIMITS, JOINT_LIMITS
+    from twin.robot import JAW_JOINTS
+
+    q = np.clip(np.asarray(joints, dtype=float), JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1])
+    n = len(q)
+    theta = np.zeros(n) if jaw is None else np.clip(np.nan_to_num(np.asarray(jaw, float), nan=0.0), 0.0, JAW_LIMITS[1])
+    cols = []
+    for name in actuated:
+        if name in JOINT_NAMES:
+            cols.append(q[:, JOINT_NAMES.index(name)])
+        elif name == JAW_JOINTS[0]:
+            cols.append(theta / 2)
+        else:
+            raise InputFileError("urdf/psm.urdf", f"actuated joint {name!r} is neither a PSM joint nor {JAW_JOINTS[0]}")
+    return np.column_stack(cols) if cols else np.zeros((n, 0))
+
+
+def build_input(recording: str | Path, trace: Any, scene: Any, replay: Any, identified, fps: float,
+                subtitle: str = ""):
+    """The :class:`viewer.page.PageInput` of a replayed trace (arms from the URDF, rings from the replay)."""
+    from twin.robot import JAW_PIVOT_LINK, PSM_URDF
+    from viewer.animation import Motion, resample
+    from viewer.page import PageInput
+    from viewer.scene import arm_model
+
+    time = np.asarray(replay.time, dtype=float)
+    trace_time = np.asarray(trace.time, dtype=float)
+    models, joints, names = [], {}, {}
+    for arm, T in scene.board_from_rcm.items():
+        at = trace.arms.get(arm)
+        if at is None or at.joints is None:
+            continue
+        m = arm_model(PSM_URDF, arm, T, JAW_PIVOT_LINK)
+        same = len(trace_time) == len(time) and np.allclose(trace_time, time)
+        q = at.joints if same else resample(trace_time, at.joints, time)
+        jaw = None if at.jaw is None else (at.jaw if same else resample(trace_time, at.jaw, time)[:, 0])
+        models.append(m)
+        joints[arm] = arm_joint_track(m.actuated, q, jaw)
+        names[arm] = m.actuated
+    motion = Motion(time=time, joints=joints, joint_names=names,
+                    jaw_pivot={a: np.asarray(v, float) for a, v in replay.jaw_pivot.items()},
+                    rings={c: np.asarray(v, float) for c, v in replay.rings.items()})
+    return PageInput(title=Path(recording).name, subtitle=subtitle, motion=motion, scene=scene_geometry(scene),
+                     arms=models, identified=identified, truth=trace.segments, fps=fps)
+
+
+def _check(args: argparse.Namespace) -> None:
+    from viewer.animation import MAX_FPS
+
+    if not 0 < args.fps <= MAX_FPS:
+        raise ParameterError("--fps", f"expected 0 < fps <= {MAX_FPS:g}, got {args.fps}")
+    out = Path(args.out)
+    if out.suffix.lower() not in (".html", ".htm"):
+        raise ParameterError("--out", f"expected an .html file name, got {args.out!r}")
+    for given, what in ((args.recording, "the recording"), (args.result, "the result"), (args.scene, "the scene")):
+        if given is not None and Path(given).exists() and out.exists() and out.resolve() == Path(given).resolve():
+            raise ParameterError("--out", f"{args.out!r} is {what}: refusing to overwrite it")
+    if not Path(args.recording).exists():
+        raise InputFileError(args.recording, "no such recording")
+    if args.result is not None and not Path(args.result).is_file():
+        raise InputFileError(args.result, "no such result file")
 
 
 def run(args: argparse.Namespace) -> int:
-    raise RingsegError("ringseg view", "this command is not in this build yet")
+    _check(args)
+    from ringseg.io import read_recording
+    from ringseg.progress import stage
+    from twin.replay import replay
+    from twin.scene import scene_for_recording
+    from viewer.page import write_page
+    from viewer.result import read_result
+
+    stage(f"reading {args.recording}")
+    trace = read_recording(args.recording)
+    scene = scene_for_recording(args.recording, args.scene)
+    identified = read_result(args.result, args.recording) if args.result else None
+    stage("replaying in the twin")
+    rep = replay(trace, scene)
+    inp = build_input(args.recording, trace, scene, rep, identified, args.fps,
+                      subtitle=Path(args.result).name if args.result else "")
+    stage(f"writing {args.out}")
+    out = write_page(args.out, inp)
+    print(out)
+    if args.live:
+        from viewer.live import serve
+
+        serve(inp, seconds=args.live_seconds)
+    return 0

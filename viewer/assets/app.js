@@ -396,6 +396,7 @@
   buildControls();
   applyPreset("overview");
   window.addEventListener("resize", () => { resize(); viewer.render(); });
+  window.onload = () => { resize(); viewer.render(); };  // meshcat's own onload would size the pane to the window
   window.addEventListener("hashchange", () => { const h = hashTime(); if (h !== null) { seek(h); viewer.render(); } });
   resize();
   requestAnimationFrame(() => { resize(); viewer.render(); });

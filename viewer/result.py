@@ -1,0 +1,75 @@
+"""Reading the identified segments of one recording from a ``result.json`` (``ringseg identify``'s output).
+
+Format: ``{"mode", "frames", "parameters", "segments": [{"recording", "start", "end", "arms", "action",
+"distance", "fluents"}]}`` with times in seconds and ``arms`` a list of arm names. A segment acting with
+two arms becomes one :class:`Segment` per arm; a segment with no acting arm is not drawn.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+from ringseg.errors import InputFileError
+from ringseg.model import Segment
+
+
+def _same_recording(name: str, recording: str | Path) -> bool:
+    rec = Path(recording)
+    if name == str(recording):
+        return True
+    p = Path(name)
+    try:
+        if p.exists() and p.resolve() == rec.resolve():
+            return True
+    except OSError:
+        pass
+    return p.name == rec.name
+
+
+def parse_result(obj: Any, where: str, recording: str | Path) -> tuple[Segment, ...]:
+    """The segments of ``recording`` in a decoded result object, validated field by field."""
+    if not isinstance(obj, dict) or not isinstance(obj.get("segments"), list):
+        raise InputFileError(where, 'expected a JSON object with a "segments" list')
+    out: list[Segment] = []
+    names: set[str] = set()
+    for i, s in enumerate(obj["segments"]):
+        key = f"{where}: segments[{i}]"
+        if not isinstance(s, dict):
+            raise InputFileError(key, f"expected an object, got {type(s).__name__}")
+        rec = s.get("recording")
+        if not isinstance(rec, str):
+            raise InputFileError(f"{key}.recording", f"expected a recording name, got {rec!r}")
+        names.add(rec)
+        for k in ("start", "end"):
+            v = s.get(k)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise InputFileError(f"{key}.{k}", f"expected a finite number of seconds, got {v!r}")
+        if not s["start"] <= s["end"]:
+            raise InputFileError(f"{key}.end", f"expected end >= start, got {s['start']} .. {s['end']}")
+        arms = s.get("arms")
+        if not isinstance(arms, list) or not all(isinstance(a, str) for a in arms):
+            raise InputFileError(f"{key}.arms", f"expected a list of arm names, got {arms!r}")
+        action = s.get("action")
+        if not isinstance(action, str) or not action:
+            raise InputFileError(f"{key}.action", f"expected an action id, got {action!r}")
+        if _same_recording(rec, recording):
+            out.extend(Segment(float(s["start"]), float(s["end"]), a, action) for a in arms)
+    if not out and names:
+        raise InputFileError(where, f"no segment of recording {str(recording)!r} "
+                             f"(recordings in the result: {', '.join(sorted(names))})")
+    return tuple(sorted(out, key=lambda g: (g.start, g.arm)))
+
+
+def read_result(path: str | Path, recording: str | Path) -> tuple[Segment, ...]:
+    """Identified segments of ``recording`` from the result file ``path`` (:class:`InputFileError` if bad)."""
+    path = Path(path)
+    try:
+        obj = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise InputFileError(path, "result file not found") from None
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise InputFileError(path, f"not valid JSON ({exc})") from None
+    return parse_result(obj, str(path), recording)
