@@ -1,15 +1,50 @@
-"""`ringseg evaluate` (argument definitions and the glue to the implementation)."""
+"""`ringseg evaluate PATH... [--mode ...] [--frames ...] --json out.json`: the paper's tables beside its numbers."""
 
 from __future__ import annotations
 
 import argparse
 
-from ringseg.errors import RingsegError
+from ringseg.cli.identify import add_identification_arguments, params_from_args
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("args", nargs="*")
+    p.add_argument("paths", nargs="+", metavar="PATH",
+                   help="dataset folder(s) with manifest.json, JIGSAWS task folder(s), or folders of the "
+                        "authors' pre-cut segments (coeffs.npy + fluents.txt); several = one dataset")
+    add_identification_arguments(p)
+    p.add_argument("--json", required=True, help="evaluation JSON to write")
+    p.add_argument("--paper", choices=("test-a", "test-b", "test-c", "none"), default=None,
+                   help="which of the paper's tests to print beside ours (default: from the dataset name, "
+                        "test-c for the authors' segments)")
+    p.add_argument("--tolerance", type=float, default=0.5, help="boundary tolerance in s (default 0.5)")
 
 
 def run(args: argparse.Namespace) -> int:
-    raise RingsegError("ringseg evaluate", "this command is not in this build yet")
+    from ringseg.atomic import write_json
+    from ringseg.cli.frames import load_inputs
+    from ringseg.errors import ParameterError
+    from ringseg.pipeline import class_list, evaluate, identify, identify_authors, order_keys
+    from ringseg.progress import progress
+    from ringseg.tables import PAPER_TESTS, print_tables
+
+    if not args.tolerance > 0:
+        raise ParameterError("--tolerance", f"expected a positive number of seconds, got {args.tolerance}")
+    inputs = load_inputs(args.paths, args.frames)
+    if inputs.kind == "authors":
+        ident = identify_authors([str(f) for f in inputs.folders], params_from_args(args, has_fluents=True))
+    else:
+        n_classes = None
+        if inputs.kind == "jigsaws":
+            n_classes = len(class_list([s.action for t in inputs.traces for s in (t.segments or ())]))
+        params = params_from_args(args, n_classes)
+        bar = iter(progress(range(len(inputs.traces)), "identify", total=len(inputs.traces)))
+        ident = identify(inputs.traces, inputs.sources, params, inputs.names, on_trace=lambda i: next(bar, None))
+    result = order_keys(evaluate(ident, args.tolerance))
+    result["frames"] = args.frames
+    write_json(args.json, result)
+    paper = args.paper if args.paper is not None else (inputs.dataset_name if inputs.dataset_name in PAPER_TESTS else None)
+    if inputs.kind == "jigsaws" and args.paper is None:
+        paper = None
+    print(print_tables(result, None if paper == "none" else paper), end="")
+    print(f"note: {result['labels_used']}")
+    return 0

@@ -1,15 +1,87 @@
-"""`ringseg identify` (argument definitions and the glue to the implementation)."""
+"""`ringseg identify RECORDING... [--mode prototype|unsupervised] [--frames ...] --out result.json`."""
 
 from __future__ import annotations
 
 import argparse
 
-from ringseg.errors import RingsegError
+from ringseg.errors import ParameterError
+
+
+def add_identification_arguments(p: argparse.ArgumentParser) -> None:
+    """Options shared by ``identify`` and ``evaluate``."""
+    p.add_argument("--mode", choices=("prototype", "unsupervised"), default="prototype",
+                   help="prototype: one labelled seed per action from the reference execution; "
+                        "unsupervised: no labels (default: prototype)")
+    p.add_argument("--frames", choices=("recorded", "twin", "truth", "none"), default="none",
+                   help="where fluents come from (default: none = kinematics only)")
+    p.add_argument("--reference", type=int, default=0, help="reference execution for prototype seeds (default 0)")
+    p.add_argument("--alpha", type=float, default=0.20, help="peak height fraction (default 0.20)")
+    p.add_argument("--cutoff-hz", type=float, default=1.5, help="low-pass cut-off in Hz (default 1.5)")
+    p.add_argument("--window", type=int, default=21, help="Savitzky-Golay window in samples (default 21)")
+    p.add_argument("--min-spacing", type=float, default=1.0, help="minimum changepoint spacing in s (default 1)")
+    p.add_argument("--spacing", choices=("kept", "candidate"), default="kept",
+                   help="compare a candidate with the last kept changepoint or with the previous candidate")
+    p.add_argument("--split", default=None,
+                   help="short/long split: otsu, none, or a duration in s (default: otsu; none with --frames none)")
+    p.add_argument("--f3-tolerance", type=float, default=0.05, help="f3 change tolerance, fraction of range")
+
+
+def params_from_args(args: argparse.Namespace, n_classes: int | None = None, has_fluents: bool | None = None):
+    """:class:`ringseg.pipeline.IdentifyParams` from the command line.
+
+    ``has_fluents``: whether the inputs carry fluents (default: ``--frames`` is not ``none``); the
+    default split is ``otsu`` with fluents and ``none`` without (short segments would be compared
+    on f3 alone)."""
+    from ringseg.features import FeatureParams
+    from ringseg.pipeline import IdentifyParams
+    from ringseg.segmentation import SegmentationParams
+
+    split: str | float
+    if has_fluents is None:
+        has_fluents = args.frames != "none"
+    if args.split is None:
+        split = "otsu" if has_fluents else "none"
+    elif args.split in ("otsu", "none"):
+        split = args.split
+    else:
+        try:
+            split = float(args.split)
+        except ValueError:
+            raise ParameterError("--split", f"expected otsu, none or seconds, got {args.split!r}") from None
+    seg = SegmentationParams(alpha=args.alpha, cutoff_hz=args.cutoff_hz, savgol_window=args.window,
+                             min_spacing_s=args.min_spacing, spacing=args.spacing)
+    kw = {}
+    if n_classes is not None:  # a vocabulary other than ring transfer's six actions
+        kw = {"n_clusters_long": n_classes, "n_clusters_short": 0}
+    params = IdentifyParams(mode=args.mode, segmentation=seg, features=FeatureParams(f3_tolerance=args.f3_tolerance),
+                            split=split, reference=args.reference, **kw)
+    params.check()
+    return params
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("args", nargs="*")
+    p.add_argument("recordings", nargs="+", metavar="RECORDING", help="recordings (classified together)")
+    add_identification_arguments(p)
+    p.add_argument("--out", required=True, help="result.json to write")
 
 
 def run(args: argparse.Namespace) -> int:
-    raise RingsegError("ringseg identify", "this command is not in this build yet")
+    from ringseg.atomic import write_json
+    from ringseg.cli.frames import load_inputs
+    from ringseg.pipeline import identify, identify_authors, result_json
+    from ringseg.progress import progress
+
+    params = params_from_args(args)
+    inputs = load_inputs(args.recordings, args.frames)
+    if inputs.kind == "authors":
+        ident = identify_authors([str(f) for f in inputs.folders], params_from_args(args, has_fluents=True))
+    else:
+        bar = iter(progress(range(len(inputs.traces)), "identify", total=len(inputs.traces)))
+        ident = identify(inputs.traces, inputs.sources, params, inputs.names, on_trace=lambda i: next(bar, None))
+    out = result_json(ident, args.frames)
+    write_json(args.out, out)
+    n = len(out["segments"])
+    print(f"{n} segments in {len(ident.traces)} recording(s), mode {params.mode}, frames {args.frames} -> {args.out}")
+    if params.mode == "prototype":
+        print("note: " + out["labels_used"])
+    return 0
