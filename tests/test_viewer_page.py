@@ -103,3 +103,25 @@ def test_model_marks_arms_from_segments_and_motion():
     assert [a["name"] for a in model["arms"]] == ["PSM2"]
     json.dumps(model, allow_nan=False)
     assert base64.b64decode(base64.b64encode(buf)) == buf
+
+
+def two_arm_input():
+    """A small 3 s two-arm PageInput in the default scene, arms from urdf/psm.urdf (shared by viewer tests)."""
+    from types import SimpleNamespace
+
+    from ringseg.cli.view import build_input
+    from ringseg.model import ArmTrace, Trace
+    from twin.kinematics import fk
+    from twin.scene import default_scene
+
+    scene = default_scene()
+    t = np.arange(0.0, 3.0, 0.01)
+    arms, pivots = {}, {}
+    for k, (arm, T) in enumerate(scene.board_from_rcm.items()):
+        q = np.column_stack([0.2 * np.sin(t + k), 0.1 * np.cos(t), 0.1 + 0.01 * t, 0.3 * t, 0.1 * np.sin(t), 0.0 * t])
+        arms[arm] = ArmTrace(name=arm, joints=q, jaw=0.4 + 0.1 * np.sin(t))
+        pivots[arm] = T @ fk(q)
+    rings = {c: np.tile(np.r_[scene.initial_ring_center(c), 0, 0, 0, 1.0], (len(t), 1)) for c in scene.layout}
+    rep = SimpleNamespace(time=t, rings=rings, jaw_pivot=pivots)
+    trace = Trace(time=t, arms=arms, segments=(Segment(0, 1.5, "PSM1", "grasp"),))
+    return build_input("small.bag", trace, scene, rep, (Segment(0, 2, "PSM1", "grasp"),), 30.0)

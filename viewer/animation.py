@@ -79,7 +79,8 @@ def pose_rows(T: np.ndarray) -> np.ndarray:
     return np.hstack([T[:, :3, 3], continuous_quaternions(quat_from_matrix(T[:, :3, :3]))])
 
 
-def _resample_poses(time: np.ndarray, rows: np.ndarray, at: np.ndarray) -> np.ndarray:
+def resample_poses(time: np.ndarray, rows: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """(n, 7) pose rows resampled onto ``at`` with unit quaternions (NaN rows stay NaN)."""
     out = resample(time, rows, at)
     norm = np.linalg.norm(out[:, 3:7], axis=1, keepdims=True)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -108,7 +109,7 @@ def build_tracks(motion: Motion, fps: float = MAX_FPS) -> tuple[dict, bytes]:
         if arr.shape[0] != len(time):
             raise ParameterError(name, f"expected {len(time)} rows (one per sample), got {arr.shape[0]}")
         frames = arr if name.endswith("/q") else None
-        frames = resample(time, arr, at) if frames is not None else _resample_poses(time, arr, at)
+        frames = resample(time, arr, at) if frames is not None else resample_poses(time, arr, at)
         frames = frames.astype("<f4")
         tracks[name] = {"offset": offset, "width": int(frames.shape[1])}
         offset += frames.size
