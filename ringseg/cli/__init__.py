@@ -29,7 +29,11 @@ COMMANDS: dict[str, tuple[str, str]] = {
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="ringseg", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="ringseg",
+        description="Unsupervised identification of surgical robot actions in dVRK ring-transfer recordings, "
+        "with a PyBullet digital twin (Meli and Fiorini, RA-L 2021).",
+    )
     parser.add_argument("--debug", action="store_true", help="show tracebacks")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name, (module, help_) in COMMANDS.items():
