@@ -1,0 +1,141 @@
+"""The whole identification on in-memory traces with a scripted fluent source, result.json and evaluate."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from ringseg.cli import main
+from ringseg.errors import ParameterError
+from ringseg.model import ArmTrace, Segment, Trace
+from ringseg.pipeline import IdentifyParams, evaluate, identify, result_json
+
+RATE = 100.0
+OPEN, CLOSED = 0.8, 0.1
+
+# (action, duration s, target xyz of PSM1 or None, jaw at the end)
+SCRIPT = [("move_ring", 3.0, (0.04, 0.03, 0.02), OPEN), ("grasp", 1.2, None, CLOSED),
+          ("move_peg", 3.0, (-0.03, 0.05, 0.05), CLOSED), ("release", 1.2, None, OPEN),
+          ("move_ring", 3.0, (0.02, -0.02, 0.02), OPEN), ("grasp", 1.2, None, CLOSED),
+          ("move_peg", 3.0, (-0.04, 0.00, 0.05), CLOSED), ("release", 1.2, None, OPEN)]
+
+
+def smoothstep(x):
+    x = np.clip(x, 0.0, 1.0)
+    return x * x * (3 - 2 * x)
+
+
+def scripted_trace(seed: int, scale: float = 1.0):
+    """PSM1 runs SCRIPT after 1.5 s of rest; PSM2 rests. Returns (trace, fluents_at)."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(0.0, 1.5 + sum(s[1] * scale for s in SCRIPT) + 1.5, 1.0 / RATE)
+    pos = np.zeros((len(t), 3)) + (0.0, 0.0, 0.06)
+    jaw = np.full(len(t), OPEN)
+    segs, atoms = [], []
+    t0, p, j = 1.5, np.array([0.0, 0.0, 0.06]), OPEN
+    held = False
+    for action, dur, target, jaw_end in SCRIPT:
+        dur *= scale
+        t1 = t0 + dur
+        m = t >= t0
+        s = smoothstep((t[m] - t0) / dur)[:, None]
+        q = p if target is None else np.asarray(target) + rng.normal(0, 0.003, 3)
+        pos[m] = p + (q - p) * s
+        jaw[m] = j + (jaw_end - j) * s[:, 0]
+        fl = {("closed_gripper", "PSM1")} if j < np.pi / 8 else set()
+        if action in ("grasp",):
+            fl |= {("at", "PSM1", "ring", "red")}
+        if held:
+            fl |= {("in_hand", "PSM1", "ring", "red")}
+        if action == "release":
+            fl |= {("at", "PSM1", "peg", "red")}
+        segs.append(Segment(t0, t1, "PSM1", action))
+        atoms.append((t0, frozenset(fl | {("on", "blue", "grey0")})))
+        held = action == "grasp" or (held and action != "release")
+        t0, p, j = t1, q, jaw_end
+    atoms.append((t0, frozenset({("on", "blue", "grey0"), ("on", "red", "red")})))  # the final rest
+    pos += rng.normal(0, 2e-5, pos.shape)
+    quat = np.tile([0.0, 0.0, 0.0, 1.0], (len(t), 1))
+    arms = {"PSM1": ArmTrace("PSM1", jaw=jaw, position=pos, orientation=quat),
+            "PSM2": ArmTrace("PSM2", jaw=np.full(len(t), OPEN) + rng.normal(0, 1e-4, len(t)),
+                             position=np.tile([0.0, -0.05, 0.06], (len(t), 1)) + rng.normal(0, 2e-5, (len(t), 3)),
+                             orientation=quat.copy())}
+    starts = np.array([a for a, _ in atoms])
+    rest = frozenset({("on", "blue", "grey0")})
+
+    def fluents_at(x: float):
+        i = int(np.searchsorted(starts, x + 0.35, side="right")) - 1  # changepoints come a little early
+        return rest if i < 0 else atoms[i][1]
+
+    return Trace(time=t, arms=arms, segments=tuple(segs)), fluents_at
+
+
+@pytest.fixture(scope="module")
+def dataset():
+    pairs = [scripted_trace(s, scale) for s, scale in [(0, 1.0), (1, 1.15), (2, 0.9)]]
+    return [p[0] for p in pairs], [p[1] for p in pairs]
+
+
+def test_identify_prototype_finds_and_names_the_scripted_actions(dataset):
+    traces, sources = dataset
+    ident = identify(traces, sources, IdentifyParams(mode="prototype"), names=["a", "b", "c"])
+    ev = evaluate(ident)
+    assert ev["segments"]["true"] == 24
+    assert 24 <= ev["segments"]["found"] <= 30       # + the rests at both ends
+    assert ev["matching_score"]["average"] > 85.0
+    assert ev["boundary"]["recall"] > 85.0
+    assert ev["classification"]["ours"]["average"]["f1"] > 80.0
+    assert set(ev["f1_at"]) == {"10", "25", "50"}
+    assert ev["timing_ms"]["identify_median"] > 0
+    res = result_json(ident, "truth")
+    assert res["mode"] == "prototype" and res["frames"] == "truth"
+    assert "seed" in res["labels_used"]
+    s0 = res["segments"][1]
+    assert set(s0) == {"recording", "start", "end", "arms", "action", "distance", "fluents"}
+    moves = [s for s in res["segments"] if s["action"] == "move_ring"]
+    assert moves and all(s["arms"] == ["PSM1"] for s in moves)
+    assert all(isinstance(f, str) for s in res["segments"] if s["fluents"] for f in s["fluents"])
+    json.dumps(res, allow_nan=False)
+
+
+def test_unsupervised_uses_no_labels_and_names_groups_at_evaluation(dataset):
+    traces, sources = dataset
+    ident = identify(traces, sources, IdentifyParams(mode="unsupervised"))
+    res = result_json(ident, "truth")
+    assert all("group" in s for s in res["segments"])
+    groups = {s["group"] for s in res["segments"]}
+    assert len(groups) <= 6
+    # removing the labels does not change the groups: they never saw a label
+    bare = [Trace(time=t.time, arms=t.arms) for t in traces]
+    again = identify(bare, sources, IdentifyParams(mode="unsupervised"))
+    assert again.ours.groups == ident.ours.groups
+
+
+def test_prototype_without_reference_labels_is_refused(dataset):
+    traces, sources = dataset
+    bare = [Trace(time=t.time, arms=t.arms) for t in traces]
+    with pytest.raises(ParameterError, match="reference"):
+        identify(bare, sources, IdentifyParams(mode="prototype"))
+
+
+def test_cli_evaluates_the_authors_segments(tmp_path, shared):
+    root = shared("ring_transfer_segments")
+    out = tmp_path / "ev.json"
+    rc = main(["evaluate", str(root / "full"), str(root / "blue_red"), "--json", str(out)])
+    assert rc == 0
+    ev = json.loads(out.read_text())
+    assert ev["segments"] == {"found": 51, "true": 51}
+    assert ev["classification"]["ours"]["average"]["f1"] > ev["classification"]["f1_only"]["average"]["f1"]
+    assert ev["matching_score"] is None and ev["boundary"] is None
+
+
+def test_cli_bad_input_exits_2(tmp_path, capsys):
+    rc = main(["evaluate", str(tmp_path / "nothing"), "--json", str(tmp_path / "x.json")])
+    assert rc == 2
+    assert "error:" in capsys.readouterr().err
+    (tmp_path / "m").mkdir()
+    (tmp_path / "m" / "manifest.json").write_text("{\"recordings\": []}")
+    assert main(["evaluate", str(tmp_path / "m"), "--json", str(tmp_path / "x.json")]) == 2
+    assert not (tmp_path / "x.json").exists()
