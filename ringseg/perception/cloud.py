@@ -1,0 +1,134 @@
+"""RGB-D frame -> coloured points in the board frame; frame checks; decoding of raw images.
+
+Back-projection (OpenCV axes, pixel centres at +0.5): X = (u + 0.5 - cx) z / fx,
+Y = (v + 0.5 - cy) z / fy, Z = z, then ``board_from_camera``. Depth 0, NaN or inf is unknown.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from ringseg.errors import InputFileError, TopicError
+from ringseg.model import CameraIntrinsics, RGBDFrame
+
+#: Colour encodings understood, with the channel order to RGB.
+COLOR_ENCODINGS = {"rgb8": (0, 1, 2), "bgr8": (2, 1, 0), "rgba8": (0, 1, 2), "bgra8": (2, 1, 0), "mono8": None}
+#: Depth encodings understood, with their scale to metres.
+DEPTH_ENCODINGS = {"16UC1": 0.001, "mono16": 0.001, "32FC1": 1.0}
+
+
+def check_frame(frame: RGBDFrame, where: str = "frame") -> None:
+    """Raise :class:`InputFileError` naming ``where`` when the frame cannot be perceived."""
+    if frame.intrinsics is None:
+        raise InputFileError(where, "no camera info (intrinsics): cannot back-project depth")
+    rgb, depth = np.asarray(frame.rgb), np.asarray(frame.depth_m)
+    if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.dtype != np.uint8:
+        raise InputFileError(where, f"expected an (h, w, 3) uint8 RGB image, got {rgb.shape} {rgb.dtype}")
+    if depth.shape != rgb.shape[:2]:
+        raise InputFileError(where, f"depth {depth.shape[1]}x{depth.shape[0]} and colour "
+                             f"{rgb.shape[1]}x{rgb.shape[0]} differ in size (expected aligned depth)")
+    K = frame.intrinsics
+    if (K.width, K.height) != (rgb.shape[1], rgb.shape[0]):
+        raise InputFileError(where, f"camera info is {K.width}x{K.height} but the images are "
+                             f"{rgb.shape[1]}x{rgb.shape[0]}")
+    if not (K.fx > 0 and K.fy > 0):
+        raise InputFileError(where, f"camera info has focal lengths fx={K.fx}, fy={K.fy}; expected > 0")
+    if frame.board_from_camera is None:
+        raise InputFileError(where, "no camera pose (board_from_camera): the camera-board calibration is needed")
+    T = np.asarray(frame.board_from_camera, dtype=float)
+    if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+        raise InputFileError(where, f"board_from_camera must be a finite (4, 4) transform, got {T.shape}")
+
+
+def backproject(frame: RGBDFrame, rows: np.ndarray, cols: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Board-frame points (n, 3) of pixels (rows, cols) with known depth, and the boolean keep mask."""
+    z = frame.depth_m[rows, cols].astype(np.float64)
+    keep = np.isfinite(z) & (z > 0)
+    z, r, c = z[keep], rows[keep], cols[keep]
+    K = frame.intrinsics
+    pc = np.stack([(c + 0.5 - K.cx) * z / K.fx, (r + 0.5 - K.cy) * z / K.fy, z], axis=1)
+    T = np.asarray(frame.board_from_camera, dtype=float)
+    return pc @ T[:3, :3].T + T[:3, 3], keep
+
+
+def frame_to_cloud(frame: RGBDFrame, stride: int = 1, where: str = "frame") -> np.ndarray:
+    """(n, 6) x, y, z (m, board frame), r, g, b (0..255) of every ``stride``-th pixel with depth.
+
+    Raises :class:`InputFileError` when no pixel has a depth (empty or all-NaN).
+    """
+    check_frame(frame, where)
+    h, w = frame.depth_m.shape
+    rows, cols = np.mgrid[0:h:stride, 0:w:stride]
+    rows, cols = rows.ravel(), cols.ravel()
+    pts, keep = backproject(frame, rows, cols)
+    if len(pts) == 0:
+        raise InputFileError(where, "the depth image has no valid value (all zero or NaN)")
+    return np.hstack([pts, frame.rgb[rows[keep], cols[keep]].astype(np.float64)])
+
+
+def check_cloud(cloud: np.ndarray, where: str = "cloud") -> np.ndarray:
+    """A (k, 6) xyzrgb cloud with the rows of non-finite xyz dropped; :class:`TopicError` if none is left."""
+    a = np.asarray(cloud, dtype=np.float64)
+    if a.ndim != 2 or a.shape[1] != 6:
+        raise TopicError(where, f"expected an (n, 6) x y z r g b cloud, got shape {a.shape}")
+    a = a[np.all(np.isfinite(a[:, :3]), axis=1)]
+    if len(a) == 0:
+        raise TopicError(where, "the point cloud is empty or all NaN")
+    return a
+
+
+def decode_color(data: np.ndarray, encoding: str, where: str) -> np.ndarray:
+    """An (h, w[, c]) uint8 image in ``encoding`` -> (h, w, 3) RGB uint8."""
+    if encoding not in COLOR_ENCODINGS:
+        raise TopicError(where, f"unknown image encoding {encoding!r} (expected one of "
+                         f"{', '.join(COLOR_ENCODINGS)})")
+    img = np.asarray(data)
+    order = COLOR_ENCODINGS[encoding]
+    if order is None:
+        if img.ndim != 2:
+            raise TopicError(where, f"mono8 image must be (h, w), got {img.shape}")
+        return np.repeat(img[:, :, None], 3, axis=2).astype(np.uint8)
+    if img.ndim != 3 or img.shape[2] < 3:
+        raise TopicError(where, f"{encoding} image must be (h, w, {len(encoding) - 1}), got {img.shape}")
+    return np.ascontiguousarray(img[:, :, list(order)], dtype=np.uint8)
+
+
+def decode_depth(data: np.ndarray, encoding: str, where: str) -> np.ndarray:
+    """An (h, w) depth image in ``encoding`` -> float32 metres (0 where unknown)."""
+    if encoding not in DEPTH_ENCODINGS:
+        raise TopicError(where, f"unknown depth encoding {encoding!r} (expected one of "
+                         f"{', '.join(DEPTH_ENCODINGS)})")
+    d = np.asarray(data)
+    if d.ndim != 2:
+        raise TopicError(where, f"depth image must be (h, w), got {d.shape}")
+    return (d.astype(np.float32) * np.float32(DEPTH_ENCODINGS[encoding]))
+
+
+def intrinsics_from_camera_info(info: Mapping[str, Any] | None, where: str) -> CameraIntrinsics:
+    """CameraIntrinsics from a CameraInfo-like mapping (``K``/``k`` row-major 3x3, ``width``, ``height``)."""
+    if not info:
+        raise TopicError(where, "no camera info: the intrinsics (CameraInfo K, width, height) are needed")
+    K = info.get("K", info.get("k"))
+    try:
+        K = np.asarray(K, dtype=float).reshape(3, 3)
+        w, h = int(info["width"]), int(info["height"])
+    except (KeyError, TypeError, ValueError) as exc:
+        raise TopicError(where, f"camera info needs K (9 numbers), width and height ({exc})") from None
+    if K[0, 0] <= 0 or K[1, 1] <= 0:
+        raise TopicError(where, f"camera info K has fx={K[0, 0]}, fy={K[1, 1]}; expected > 0")
+    return CameraIntrinsics(w, h, K[0, 0], K[1, 1], K[0, 2], K[1, 2])
+
+
+def frame_from_images(color: np.ndarray, color_encoding: str, depth: np.ndarray, depth_encoding: str,
+                      camera_info: Mapping[str, Any] | None, board_from_camera: np.ndarray | None,
+                      time: float = 0.0, where: str = "frame") -> RGBDFrame:
+    """Build and check an :class:`RGBDFrame` from raw recorded images (e.g. RealSense topics)."""
+    rgb = decode_color(color, color_encoding, f"{where}: colour")
+    d = decode_depth(depth, depth_encoding, f"{where}: depth")
+    K = intrinsics_from_camera_info(camera_info, f"{where}: camera_info")
+    frame = RGBDFrame(time=time, rgb=rgb, depth_m=d, intrinsics=K, board_from_camera=board_from_camera)
+    check_frame(frame, where)
+    return frame

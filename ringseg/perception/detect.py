@@ -1,0 +1,267 @@
+"""A whole RGB-D frame (or coloured cloud) -> the Table I quantities with confidences.
+
+Per colour: HSV mask (small blobs dropped), back-projection of the masked pixels only, pegs by
+RANSAC first (their points removed), then the ring by RANSAC. The board plate gives the plane
+(a check of the calibration) and the base centre p_b. Objects not found are listed in
+``Detection.missing`` with the reason; nothing is guessed.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from ringseg.errors import ParameterError
+from ringseg.model import COLORS, ObjectPoses, RGBDFrame
+from ringseg.perception.cloud import backproject, check_cloud, check_frame
+from ringseg.perception.colour import DEFAULT_HSV_RANGES, HSVBox, check_ranges, color_mask, to_hsv
+from ringseg.perception.plane import PlaneFit, fit_plane, plate_centre
+from ringseg.perception.shapes import PegFit, RingFit, fit_peg, fit_ring
+
+#: Peg ids of the ring-transfer board.
+PEG_IDS: tuple[str, ...] = COLORS + tuple(f"grey{i}" for i in range(4))
+
+#: Peg axes (x, y) of the twin's default scene (m): the default names of grey pegs found.
+DEFAULT_PEG_LAYOUT: dict[str, tuple[float, float]] = {
+    "red": (-0.0225, -0.045), "green": (0.0225, -0.045), "blue": (-0.0225, 0.045), "yellow": (0.0225, 0.045),
+    "grey0": (-0.0675, 0.045), "grey1": (0.0675, 0.045), "grey2": (-0.0675, -0.045), "grey3": (0.0675, -0.045)}
+
+
+@dataclass(frozen=True)
+class PerceptionConfig:
+    """Perception parameters (m unless said).
+
+    Attributes:
+        hsv_ranges: colour -> HSV boxes (see :mod:`ringseg.perception.colour`); needs the four ring
+            colours, ``grey`` and ``board``.
+        tube_radius: ring tube (minor) radius rt; the ring radius rr is the centre-line radius.
+        peg_radius: peg cylinder radius.
+        peg_height: the pegs' nominal tip height, used only to reject cylinders whose top is
+            elsewhere (a grey jaw is not a grey peg); None: any height up to ``max_height``.
+        peg_ids: the pegs to look for (coloured ones by colour, grey ones ``grey0``..).
+        peg_layout: peg id -> nominal (x, y) used only to *name* the grey pegs found (nearest within
+            ``layout_tolerance``, one to one); None names them by increasing x. Defaults to the
+            twin's default scene; pass the scene's layout for another scene.
+        stride: pixel step for objects; ``board_stride`` for the board plate.
+        min_blob_pixels: connected components of a colour mask smaller than this are noise.
+        max_height: highest peg top above the board.
+        detect_base: find the plate's plane and centre p_b.
+        seed: RANSAC seed (deterministic).
+    """
+
+    hsv_ranges: Mapping[str, list[HSVBox]] = field(default_factory=lambda: dict(DEFAULT_HSV_RANGES))
+    tube_radius: float = 0.002
+    peg_radius: float = 0.003
+    peg_height: float | None = 0.015
+    peg_ids: tuple[str, ...] = PEG_IDS
+    peg_layout: Mapping[str, tuple[float, float]] | None = field(default_factory=lambda: dict(DEFAULT_PEG_LAYOUT))
+    layout_tolerance: float = 0.015
+    stride: int = 2
+    board_stride: int = 6
+    min_blob_pixels: int = 12
+    max_height: float = 0.08
+    ring_tolerance: float = 0.0015
+    min_points: int = 20
+    detect_base: bool = True
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class Detection:
+    """What :func:`detect` found.
+
+    Attributes:
+        poses: :class:`ObjectPoses` (board frame) with ``confidence`` per object id.
+        missing: object id (``ring:red``, ``peg:grey1``, ``base``) -> why it was not found.
+        rings, pegs: the fits (for drawing and diagnostics), by colour / peg id.
+        plane: the board plate's plane, or None.
+        pixels: colour -> masked pixel count.
+        seconds: time taken.
+    """
+
+    poses: ObjectPoses
+    missing: Mapping[str, str]
+    rings: Mapping[str, RingFit]
+    pegs: Mapping[str, PegFit]
+    plane: PlaneFit | None
+    pixels: Mapping[str, int]
+    seconds: float
+
+
+def _check_config(cfg: PerceptionConfig, ring_radius: float) -> None:
+    if not (np.isfinite(ring_radius) and ring_radius > 0):
+        raise ParameterError("ring_radius", f"expected a positive radius in m, got {ring_radius}")
+    if not (0 < cfg.tube_radius < ring_radius) or not (0 < cfg.peg_radius < ring_radius - cfg.tube_radius):
+        raise ParameterError("PerceptionConfig", "expected 0 < peg_radius < ring_radius - tube_radius and "
+                             f"0 < tube_radius < ring_radius (got rr={ring_radius}, rt={cfg.tube_radius}, "
+                             f"rp={cfg.peg_radius})")
+    need = [c for c in (*COLORS, "grey", *(("board",) if cfg.detect_base else ())) if c not in cfg.hsv_ranges]
+    if need:
+        raise ParameterError("PerceptionConfig.hsv_ranges", f"missing ranges for {', '.join(need)}")
+    check_ranges(cfg.hsv_ranges)
+    if cfg.stride < 1 or cfg.board_stride < 1:
+        raise ParameterError("PerceptionConfig.stride", "expected strides >= 1")
+
+
+def _clean_mask(mask: np.ndarray, min_pixels: int) -> tuple[np.ndarray, np.ndarray]:
+    """Pixel (rows, cols) of ``mask`` outside connected components smaller than ``min_pixels``;
+    the labelling runs on the mask's bounding box only."""
+    rows, cols = np.nonzero(mask)
+    if len(rows) == 0:
+        return rows, cols
+    r0, c0 = rows.min(), cols.min()
+    crop = mask[r0:rows.max() + 1, c0:cols.max() + 1].astype(np.uint8)
+    n, lab, stats, _ = cv2.connectedComponentsWithStats(crop, connectivity=8)
+    good = stats[:, cv2.CC_STAT_AREA] >= min_pixels
+    good[0] = False
+    keep = good[lab[rows - r0, cols - c0]]
+    return rows[keep], cols[keep]
+
+
+def _name_grey(tips: list[np.ndarray], ids: list[str], cfg: PerceptionConfig) -> list[str | None]:
+    if not tips:
+        return []
+    if cfg.peg_layout is None:
+        order = np.argsort([t[0] for t in tips])
+        names: list[str | None] = [None] * len(tips)
+        for rank, i in enumerate(order):
+            names[i] = ids[rank] if rank < len(ids) else None
+        return names
+    known = [i for i in ids if i in cfg.peg_layout]
+    if not known:
+        return [None] * len(tips)
+    ref = np.array([cfg.peg_layout[i] for i in known], float)
+    cost = np.linalg.norm(np.array(tips)[:, None, :2] - ref[None], axis=2)
+    r, c = linear_sum_assignment(cost)
+    names = [None] * len(tips)
+    for i, j in zip(r, c):
+        if cost[i, j] < cfg.layout_tolerance:
+            names[i] = known[j]
+    return names
+
+
+def _detect_points(by_colour: Mapping[str, np.ndarray], board: np.ndarray | None, ring_radius: float,
+                   cfg: PerceptionConfig, t0: float, pixels: Mapping[str, int],
+                   board_clipped: bool = False, camera_xy: np.ndarray | None = None) -> Detection:
+    rng = np.random.default_rng(cfg.seed)
+    search = cfg.peg_radius + 0.5 * (ring_radius - cfg.tube_radius - cfg.peg_radius)
+    rings: dict[str, RingFit] = {}
+    pegs: dict[str, PegFit] = {}
+    missing: dict[str, str] = {}
+    peg_kw = dict(max_height=cfg.max_height, peg_height=cfg.peg_height, camera_xy=camera_xy, rng=rng)
+    for colour in (*COLORS, "grey"):
+        pts = by_colour.get(colour, np.zeros((0, 3)))
+        ids = [p for p in cfg.peg_ids if (p.rstrip("0123456789") == colour)]
+        found: list[PegFit] = []
+        why = ""
+        remaining = np.ones(len(pts), bool)
+        for _ in ids:
+            fit, why = fit_peg(pts[remaining], cfg.peg_radius, search, **peg_kw)
+            if fit is None:
+                break
+            found.append(fit)
+            idx = np.nonzero(remaining)[0]
+            remaining[idx[fit.inliers]] = False
+        names = [colour] * len(found) if colour != "grey" else _name_grey([f.tip for f in found], ids, cfg)
+        for fit, name in zip(found, names):
+            if name is not None and name in ids:
+                pegs[name] = fit
+        for pid in ids:
+            if pid not in pegs:
+                missing[f"peg:{pid}"] = (f"no {colour} pixels" if len(pts) == 0 else why or "not matched to the layout")
+        if colour == "grey":
+            continue
+        ring, why = fit_ring(pts[remaining], ring_radius, cfg.tube_radius, tolerance=cfg.ring_tolerance,
+                             min_points=cfg.min_points, rng=rng)
+        if ring is None:
+            missing[f"ring:{colour}"] = f"no {colour} pixels" if len(pts) == 0 else why
+        else:
+            rings[colour] = ring
+    plane = None
+    base = None
+    if cfg.detect_base:
+        plane = fit_plane(board, rng=rng) if board is not None and len(board) >= 50 else None
+        if plane is None:
+            missing["base"] = "the board plate is not visible"
+        elif board_clipped:
+            missing["base"] = "the board plate is cut by the image border: its centre is unknown"
+        else:
+            base = plate_centre(board, plane)
+    conf = {f"ring:{c}": f.confidence for c, f in rings.items()}
+    conf.update({f"peg:{k}": f.confidence for k, f in pegs.items()})
+    if base is not None and plane is not None:
+        conf["base"] = float(np.clip(1.0 - plane.rms / 0.002, 0, 1))
+    poses = ObjectPoses(rings={c: f.centre for c, f in rings.items()},
+                        pegs={k: f.tip for k, f in pegs.items()}, base=base, ring_radius=ring_radius,
+                        confidence=conf)
+    return Detection(poses=poses, missing=missing, rings=rings, pegs=pegs, plane=plane, pixels=dict(pixels),
+                     seconds=time.perf_counter() - t0)
+
+
+def detect(frame: RGBDFrame, *, ring_radius: float, config: PerceptionConfig | None = None,
+           where: str = "frame") -> Detection:
+    """Perceive one RGB-D frame (board_from_camera needed): rings, pegs and base in the board frame.
+
+    ``ring_radius`` is rr (m, the ring's centre-line radius). Raises ``InputFileError`` naming
+    ``where`` for a frame that cannot be used, ``ParameterError`` for a bad configuration.
+    """
+    t0 = time.perf_counter()
+    cfg = config or PerceptionConfig()
+    _check_config(cfg, ring_radius)
+    check_frame(frame, where)
+    depth_ok = np.isfinite(frame.depth_m) & (frame.depth_m > 0)
+    if not depth_ok.any():
+        from ringseg.errors import InputFileError
+        raise InputFileError(where, "the depth image has no valid value (all zero or NaN)")
+    s = cfg.stride
+    hsv = to_hsv(frame.rgb[::s, ::s]) if s > 1 else to_hsv(frame.rgb)
+    ok_s = depth_ok[::s, ::s]
+    by_colour: dict[str, np.ndarray] = {}
+    pixels: dict[str, int] = {}
+    for colour in (*COLORS, "grey"):
+        m = color_mask(hsv, list(cfg.hsv_ranges[colour])) & ok_s
+        rows, cols = _clean_mask(m, max(1, cfg.min_blob_pixels // (s * s)))
+        pixels[colour] = int(len(rows)) * s * s
+        pts, _ = backproject(frame, rows * s, cols * s)
+        by_colour[colour] = pts[(pts[:, 2] > -0.005) & (pts[:, 2] < cfg.max_height + 0.05)]
+    board = None
+    clipped = False
+    if cfg.detect_base:
+        b = cfg.board_stride
+        hb = to_hsv(frame.rgb[::b, ::b])
+        mb = color_mask(hb, list(cfg.hsv_ranges["board"])) & depth_ok[::b, ::b]
+        rows, cols = _clean_mask(mb, 20)
+        if len(rows):
+            clipped = bool(rows.min() == 0 or cols.min() == 0 or rows.max() == mb.shape[0] - 1
+                           or cols.max() == mb.shape[1] - 1)
+        board, _ = backproject(frame, rows * b, cols * b)
+    return _detect_points(by_colour, board, ring_radius, cfg, t0, pixels, clipped,
+                          camera_xy=np.asarray(frame.board_from_camera, float)[:2, 3])
+
+
+def detect_cloud(cloud: np.ndarray, *, ring_radius: float, config: PerceptionConfig | None = None,
+                 where: str = "cloud") -> Detection:
+    """Perceive an (n, 6) x y z r g b cloud already in the board frame (m, colours 0..255).
+
+    The plate's outline cannot be checked against an image border here: p_b is the centre of the
+    board-coloured points' enclosing rectangle.
+    """
+    t0 = time.perf_counter()
+    cfg = config or PerceptionConfig()
+    _check_config(cfg, ring_radius)
+    a = check_cloud(cloud, where)
+    hsv = to_hsv(np.clip(a[:, 3:6], 0, 255).astype(np.uint8))
+    xyz = a[:, :3]
+    by_colour = {}
+    pixels = {}
+    for colour in (*COLORS, "grey"):
+        m = color_mask(hsv, list(cfg.hsv_ranges[colour])) & (xyz[:, 2] > -0.005) & (xyz[:, 2] < cfg.max_height + 0.05)
+        by_colour[colour] = xyz[m]
+        pixels[colour] = int(m.sum())
+    board = xyz[color_mask(hsv, list(cfg.hsv_ranges["board"]))] if cfg.detect_base else None
+    return _detect_points(by_colour, board, ring_radius, cfg, t0, pixels)

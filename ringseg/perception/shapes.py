@@ -1,0 +1,351 @@
+"""Shape recognition by RANSAC (vectorised numpy): rings (a circle of radius rr in 3-D, seen as the
+surface of a torus of tube radius rt) and pegs (vertical capped cylinders ending at a tip).
+
+Both work on the board-frame points of one colour (m). Hypotheses are scored all at once as
+(K, N) arrays; the best is refined by least squares on its inliers.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class RingFit:
+    """A ring: ``centre`` (3,) p_rc, unit ``normal`` (3,), inlier mask over the input points, RMS
+    distance to the torus surface (m), ``coverage`` = fraction of 16 angular bins around the circle
+    holding inliers, ``confidence`` in [0, 1]."""
+
+    centre: np.ndarray
+    normal: np.ndarray
+    inliers: np.ndarray
+    rms: float
+    coverage: float
+    confidence: float
+
+
+@dataclass(frozen=True)
+class PegFit:
+    """A vertical peg: ``tip`` (3,) p_pc (axis x, y and the top's z), inlier mask, RMS of the side
+    points' distance to the cylinder (m), visible ``extent`` in z (m), ``confidence`` in [0, 1]."""
+
+    tip: np.ndarray
+    inliers: np.ndarray
+    rms: float
+    extent: float
+    confidence: float
+
+
+def circles_through(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Circles through point triples (K, 3) each: centres (K, 3), unit normals (K, 3), radii (K,).
+    Collinear triples give non-finite values."""
+    u, v = a - c, b - c
+    w = np.cross(u, v)
+    w2 = np.einsum("ij,ij->i", w, w)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        num = np.cross(np.einsum("ij,ij->i", u, u)[:, None] * v - np.einsum("ij,ij->i", v, v)[:, None] * u, w)
+        centre = c + num / (2.0 * w2[:, None])
+        normal = w / np.sqrt(w2)[:, None]
+    return centre, normal, np.linalg.norm(centre - c, axis=1)
+
+
+def torus_distance(points: np.ndarray, centre: np.ndarray, normal: np.ndarray, radius: float) -> np.ndarray:
+    """Distance of points to circles (centre, unit normal, radius): points (N, 3) with one circle
+    ((3,), (3,)) -> (N,); with K circles ((K, 3), (K, 3)) -> (K, N)."""
+    diff = points[None, :, :] - np.atleast_2d(centre)[:, None, :]
+    h = np.einsum("knj,kj->kn", diff, np.atleast_2d(normal))
+    rho = np.sqrt(np.maximum(np.einsum("knj,knj->kn", diff, diff) - h * h, 0.0))
+    d = np.sqrt((rho - radius) ** 2 + h * h)
+    return d[0] if np.ndim(centre) == 1 else d
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product of two (3,) vectors (np.cross is slow on tiny arrays)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+def _tangents(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit vectors spanning the plane normal to ``normal``."""
+    n = normal
+    e1 = np.array([0.0, n[2], -n[1]]) if abs(n[0]) < 0.9 else np.array([-n[2], 0.0, n[0]])
+    e1 = e1 / np.sqrt(e1 @ e1)
+    return e1, _cross(n, e1)
+
+
+def refine_circle(points: np.ndarray, centre: np.ndarray, normal: np.ndarray, radius: float,
+                  tube_radius: float, huber: float, iterations: int = 8) -> tuple[np.ndarray, np.ndarray]:
+    """Robust (Huber-weighted) Gauss-Newton fit of a circle's centre (3,) and unit normal (3,) to
+    points on the surface of a torus (residual: distance to the circle - ``tube_radius``), with an
+    analytic Jacobian; the normal is updated by small rotations in its tangent plane."""
+    c = np.asarray(centre, float).copy()
+    n = np.asarray(normal, float) / np.linalg.norm(normal)
+    for _ in range(iterations):
+        d = points - c
+        h = d @ n
+        radial = d - h[:, None] * n
+        rho = np.maximum(np.linalg.norm(radial, axis=1), 1e-9)
+        u = radial / rho[:, None]
+        s = rho - radius
+        D = np.maximum(np.sqrt(s * s + h * h), 1e-9)
+        r = D - tube_radius
+        e1, e2 = _tangents(n)
+        k = h * radius / (D * rho)
+        J = np.empty((len(points), 5))
+        J[:, :3] = -(s / D)[:, None] * u - (h / D)[:, None] * n
+        J[:, 3] = k * (d @ e1)
+        J[:, 4] = k * (d @ e2)
+        w = np.where(np.abs(r) <= huber, 1.0, huber / np.maximum(np.abs(r), 1e-12))
+        Jw = J * w[:, None]
+        try:
+            step = np.linalg.solve(Jw.T @ J + 1e-12 * np.eye(5), -(Jw.T @ r))
+        except np.linalg.LinAlgError:
+            break
+        c = c + step[:3]
+        n = n + step[3] * e1 + step[4] * e2
+        n /= np.linalg.norm(n)
+        if abs(step).max() < 2e-6:
+            break
+    return c, (n if n[2] >= 0 else -n)
+
+
+def _plane_circle(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A circle guess for points around a ring: normal by PCA, centre by an algebraic (Kasa) circle
+    fit in that plane."""
+    m = q.mean(axis=0)
+    _, _, vt = np.linalg.svd(q - m, full_matrices=False)
+    n = vt[2] if vt[2][2] >= 0 else -vt[2]
+    e1, e2 = _tangents(n)
+    x, y = (q - m) @ e1, (q - m) @ e2
+    A = np.column_stack([x, y, np.ones_like(x)])
+    sol, *_ = np.linalg.lstsq(A, -(x * x + y * y), rcond=None)
+    return m - 0.5 * sol[0] * e1 - 0.5 * sol[1] * e2, n
+
+
+def _best_of(q: np.ndarray, starts: list[tuple[np.ndarray, np.ndarray]], radius: float, tube_radius: float,
+             huber: float, tolerance: float, good_fraction: float = 0.85) -> tuple[np.ndarray, np.ndarray]:
+    """Refine from each start in turn; stop at the first that puts ``good_fraction`` of the points
+    within ``tolerance`` of the torus; else keep the result of lowest Huber cost."""
+    best, best_cost = starts[0], np.inf
+    for c0, n0 in starts:
+        if not (np.all(np.isfinite(c0)) and np.all(np.isfinite(n0))):
+            continue
+        c, n = refine_circle(q, c0, n0, radius, tube_radius, huber)
+        r = np.abs(torus_distance(q, c, n, radius) - tube_radius)
+        cost = float(np.sum(np.where(r <= huber, 0.5 * r * r, huber * (r - 0.5 * huber))))
+        if cost < best_cost:
+            best, best_cost = (c, n), cost
+        if np.mean(r < tolerance) >= good_fraction:
+            break
+    return best
+
+
+def _arc_coverage(points: np.ndarray, centre: np.ndarray, normal: np.ndarray, bins: int = 16) -> float:
+    e1, e2 = _tangents(normal)
+    d = points - centre
+    ang = np.arctan2(d @ e2, d @ e1)
+    occupied = np.unique(((ang + np.pi) / (2 * np.pi) * bins).astype(int) % bins)
+    return len(occupied) / bins
+
+
+def _subset(n: int, k: int, rng: np.random.Generator) -> np.ndarray:
+    """Indices of at most ``k`` of ``n`` items (all of them, in order, when n <= k)."""
+    return np.arange(n) if n <= k else np.sort(rng.choice(n, size=k, replace=False))
+
+
+def fit_ring(points: np.ndarray, ring_radius: float, tube_radius: float, *, iterations: int = 48,
+             tolerance: float = 0.0015, min_points: int = 25, min_coverage: float = 0.3,
+             max_rms: float = 0.0012, max_score_points: int = 200,
+             rng: np.random.Generator | None = None) -> tuple[RingFit | None, str]:
+    """Find one ring in (N, 3) points: (fit, "") or (None, why not).
+
+    RANSAC: ``iterations`` circles through 3 random points, kept if their radius is within a tube
+    radius of ``ring_radius``; each scored by the points within ``tube_radius + tolerance`` of the
+    circle of radius ``ring_radius`` (same centre and normal). The best is refined by robust least
+    squares of (distance to the circle - tube radius) over centre and normal.
+    """
+    n = len(points)
+    if n < min_points:
+        return None, f"too few points ({n} < {min_points})"
+    rng = rng or np.random.default_rng(0)
+    idx = rng.integers(0, n, size=(iterations, 3))
+    centre, normal, radius = circles_through(points[idx[:, 0]], points[idx[:, 1]], points[idx[:, 2]])
+    ok = np.isfinite(radius) & (np.abs(radius - ring_radius) < 1.5 * tube_radius + tolerance)
+    if not np.any(ok):
+        return None, "no circle of the ring's radius through the points"
+    centre, normal = centre[ok], normal[ok]
+    score_on = points[_subset(n, max_score_points, rng)]
+    d = torus_distance(score_on, centre, normal, ring_radius)
+    counts = (np.abs(d - tube_radius) < tube_radius + tolerance).sum(axis=1)
+    best = int(np.argmax(counts))
+    inl = np.abs(torus_distance(points, centre[best], normal[best], ring_radius) - tube_radius) < tube_radius + tolerance
+    if inl.sum() < min_points:
+        return None, f"too few points on a ring ({int(inl.sum())} < {min_points})"
+    q = points[inl]
+    q = q[_subset(len(q), max_score_points, rng)]
+    c, nrm = _best_of(q, [_plane_circle(q), (centre[best], normal[best])], ring_radius, tube_radius,
+                      tolerance / 2, tolerance)
+    r_all = torus_distance(points, c, nrm, ring_radius) - tube_radius
+    inl = np.abs(r_all) < tolerance
+    if inl.sum() < min_points:
+        return None, f"too few points on the refined ring ({int(inl.sum())} < {min_points})"
+    rms = float(np.sqrt(np.mean(r_all[inl] ** 2)))
+    cov = _arc_coverage(points[inl], c, nrm)
+    if cov < min_coverage:
+        return None, f"ring arc too short (coverage {cov:.2f} < {min_coverage})"
+    if rms > max_rms:
+        return None, f"points do not fit a ring (rms {rms * 1e3:.2f} mm > {max_rms * 1e3:.2f} mm)"
+    conf = float(np.clip(cov / 0.6, 0, 1) * np.clip(1.0 - rms / (2 * max_rms), 0, 1) * min(1.0, inl.sum() / (3 * min_points)))
+    return RingFit(centre=c, normal=nrm, inliers=inl, rms=rms, coverage=cov, confidence=conf), ""
+
+
+def _contiguous_top(z: np.ndarray, gap: float) -> float:
+    """Top of the run of z values that starts at the lowest and has no gap larger than ``gap``."""
+    zs = np.sort(z)
+    breaks = np.nonzero(np.diff(zs) > gap)[0]
+    return float(zs[breaks[0]] if len(breaks) else zs[-1])
+
+
+def _top_mode(z: np.ndarray, start: float, bandwidth: float, iterations: int = 10) -> float:
+    """Mean-shift (Gaussian kernel) from ``start`` down to the density mode of the flat top face."""
+    m = start
+    for _ in range(iterations):
+        w = np.exp(-0.5 * ((z - m) / bandwidth) ** 2)
+        if w.sum() < 1e-9:
+            break
+        m_new = float(w @ z / w.sum())
+        if abs(m_new - m) < 1e-6:
+            return m_new
+        m = m_new
+    return m
+
+
+def _circle_fixed_radius(xy: np.ndarray, a0: np.ndarray, radius: float, iterations: int = 8) -> tuple[np.ndarray, float]:
+    """Gauss-Newton centre (2,) of a circle of known radius through (n, 2) points; and the RMS (m)."""
+    a = a0.astype(float).copy()
+    for _ in range(iterations):
+        d = xy - a
+        rho = np.maximum(np.linalg.norm(d, axis=1), 1e-9)
+        r = rho - radius
+        J = -d / rho[:, None]
+        A = J.T @ J
+        g = -(J.T @ r)
+        det = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
+        if abs(det) < 1e-18:
+            break
+        step = np.array([A[1, 1] * g[0] - A[0, 1] * g[1], A[0, 0] * g[1] - A[1, 0] * g[0]]) / det
+        a += step
+        if np.linalg.norm(step) < 1e-6:
+            break
+    rho = np.linalg.norm(xy - a, axis=1)
+    return a, float(np.sqrt(np.mean((rho - radius) ** 2)))
+
+
+def fit_peg(points: np.ndarray, peg_radius: float, search_radius: float, *, candidates: int = 32,
+            min_points: int = 12, min_extent: float = 0.006, max_height: float = 0.08,
+            peg_height: float | None = None, height_tolerance: float = 0.004,
+            bottom_fraction: float = 0.6, gap: float = 0.008, max_rms: float = 0.0012,
+            top_band: float = 0.0012, min_top_points: int = 6, max_score_points: int = 400,
+            camera_xy: np.ndarray | None = None, tries: int = 4,
+            rng: np.random.Generator | None = None) -> tuple[PegFit | None, str]:
+    """Find one vertical peg in (N, 3) points: (fit, "") or (None, why not).
+
+    RANSAC over vertical axes: ``candidates`` axes through random points' x, y (points near
+    ``peg_height`` when it is given), each scored by the points within ``search_radius`` of it in
+    x, y. The best ``tries`` distinct axes are refined in turn until one is accepted: the top is the end of the
+    contiguous run of z from the lowest point (a gap > ``gap`` ends it), the tip's z the density mode
+    of the flat top face (mean shift of width ``top_band``), the axis x, y the centroid of the top
+    face averaged with a fixed-radius circle fit to the side points (started on the far side of the
+    points as seen from ``camera_xy``).
+
+    Accepted when the top face is a disc of the peg's radius (or, seen from the side, the visible
+    part spans ``min_extent`` and reaches down towards the board), the side fits a cylinder
+    (``max_rms``), and the tip is within ``height_tolerance`` of ``peg_height`` when that is given.
+    """
+    n = len(points)
+    if n < min_points:
+        return None, f"too few points ({n} < {min_points})"
+    rng = rng or np.random.default_rng(0)
+    pool = points
+    if peg_height is not None:
+        pool = points[np.abs(points[:, 2] - peg_height) < height_tolerance]
+        if len(pool) == 0:
+            return None, f"no points near the pegs' height ({peg_height * 1e3:.0f} mm)"
+    cand = pool[rng.choice(len(pool), size=min(candidates, len(pool)), replace=False), :2]
+    sub = points[_subset(n, max_score_points, rng)]
+    diff = sub[None, :, :2] - cand[:, None, :]
+    score = (np.einsum("knj,knj->kn", diff, diff) < search_radius ** 2).sum(axis=1) * (n / len(sub))
+    why = "no vertical cylinder among the points"
+    tried: list[np.ndarray] = []
+    for k in np.argsort(-score, kind="stable"):
+        if score[k] < min_points or len(tried) >= tries:
+            break
+        if any(np.sum((cand[k] - t) ** 2) < peg_radius ** 2 for t in tried):
+            continue
+        tried.append(cand[k])
+        fit, why = _peg_at(points, cand[k], peg_radius, search_radius, min_points=min_points,
+                           min_extent=min_extent, max_height=max_height, peg_height=peg_height,
+                           height_tolerance=height_tolerance, bottom_fraction=bottom_fraction, gap=gap,
+                           max_rms=max_rms, top_band=top_band, min_top_points=min_top_points,
+                           camera_xy=camera_xy)
+        if fit is not None:
+            return fit, ""
+    return None, why
+
+
+def _peg_at(points: np.ndarray, a: np.ndarray, peg_radius: float, search_radius: float, *, min_points: int,
+            min_extent: float, max_height: float, peg_height: float | None, height_tolerance: float,
+            bottom_fraction: float, gap: float, max_rms: float, top_band: float, min_top_points: int,
+            camera_xy: np.ndarray | None) -> tuple[PegFit | None, str]:
+    """Refine and check the peg hypothesis whose axis passes near (x, y) = ``a`` (see :func:`fit_peg`)."""
+    z = points[:, 2]
+    inl = np.einsum("nj,nj->n", points[:, :2] - a, points[:, :2] - a) < search_radius ** 2
+    rms, n_top, top_spread = 0.0, 0, 0.0
+    for _ in range(2):
+        q = points[inl]
+        if len(q) < min_points:
+            return None, f"too few points on the peg ({len(q)} < {min_points})"
+        z_top = _contiguous_top(q[:, 2], gap)
+        q = q[q[:, 2] <= z_top + 1e-9]
+        z_tip = _top_mode(q[:, 2], z_top, top_band)
+        top = np.abs(q[:, 2] - z_tip) < 2 * top_band
+        side = q[:, 2] < z_tip - 2 * top_band
+        n_top = int(top.sum())
+        a_top = q[top, :2].mean(axis=0) if n_top >= min_top_points else None
+        if side.sum() >= 8:
+            start = a_top
+            if start is None:
+                c = q[side, :2].mean(axis=0)
+                away = c - camera_xy if camera_xy is not None else np.zeros(2)
+                nrm = np.linalg.norm(away)
+                start = c + (np.pi / 4) * peg_radius * away / nrm if nrm > 1e-9 else c
+            a_side, rms = _circle_fixed_radius(q[side, :2], start, peg_radius)
+            w_top = n_top if a_top is not None else 0
+            a = (a_side * side.sum() + (a_top * w_top if a_top is not None else 0.0)) / (side.sum() + w_top)
+        elif a_top is not None:
+            a, rms = a_top, 0.0
+        else:
+            return None, "neither a top face nor a side of a cylinder"
+        inl = (np.einsum("nj,nj->n", points[:, :2] - a, points[:, :2] - a)
+               < (peg_radius + 0.5 * (search_radius - peg_radius)) ** 2) & (z <= z_top + gap)
+        if n_top:
+            top_spread = float(np.quantile(np.linalg.norm(q[top, :2] - a, axis=1), 0.9))
+    q = points[inl]
+    zq = q[q[:, 2] <= z_top + 1e-9, 2]
+    extent = float(z_tip - zq.min())
+    has_top = n_top >= min_top_points
+    if z_tip > max_height:
+        return None, f"cylinder top at {z_tip * 1e3:.0f} mm is above the highest peg ({max_height * 1e3:.0f} mm)"
+    if peg_height is not None and abs(z_tip - peg_height) > height_tolerance:
+        return None, (f"cylinder top at {z_tip * 1e3:.1f} mm, a peg's is at {peg_height * 1e3:.1f} "
+                      f"+- {height_tolerance * 1e3:.0f} mm")
+    if has_top and top_spread > peg_radius + 2 * top_band:
+        return None, f"top face wider than a peg ({top_spread * 1e3:.1f} mm > {peg_radius * 1e3:.1f} mm)"
+    if not has_top and (extent < min_extent or zq.min() > bottom_fraction * z_tip):
+        return None, f"no top face and the side spans {extent * 1e3:.1f} mm from {zq.min() * 1e3:.0f} mm"
+    if rms > max_rms:
+        return None, f"points do not fit a vertical cylinder (rms {rms * 1e3:.2f} mm)"
+    evidence = min(1.0, n_top / (3 * min_top_points)) if has_top else min(1.0, extent / (3 * min_extent))
+    conf = float(evidence * np.clip(1 - rms / (2 * max_rms), 0, 1) * min(1.0, len(q) / (3 * min_points)))
+    return PegFit(tip=np.array([a[0], a[1], z_tip]), inliers=inl, rms=rms, extent=extent, confidence=conf), ""
