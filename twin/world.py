@@ -86,6 +86,7 @@ class World:
         # a table under the plate catches rings that fall off its edge
         table = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c)
         self.table = pb.createMultiBody(0, table, basePosition=[0, 0, -s.plate_size[2]], physicsClientId=c)
+        pb.changeVisualShape(self.table, -1, rgbaColor=[0, 0, 0, 0], physicsClientId=c)  # invisible, not drawn
         self.names[self.table] = "table"
         self.pegs: dict[str, int] = {}
         for pid, tip in s.pegs.items():

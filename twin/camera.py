@@ -1,0 +1,205 @@
+"""The twin's RGB-D camera: rendering (PyBullet ER_TINY_RENDERER, CPU), depth noise, point clouds, files.
+
+Pixel convention (OpenCV): pixel (u, v) has its centre at u, v; a camera-frame point (X, Y, Z) projects
+to u = fx X / Z + cx, v = fy Y / Z + cy. The OpenGL projection is built from the intrinsics so that this
+holds exactly (principal point off-centre allowed), hence back-projection is X = (u - cx) Z / fx.
+Depth is metric along the optical axis; pixels that see nothing have depth 0.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pybullet as pb
+
+from ringseg.atomic import atomic_path, write_bytes
+from ringseg.errors import ParameterError
+from ringseg.model import CameraIntrinsics, RGBDFrame
+
+NEAR_M, FAR_M = 0.02, 3.0
+_GL_FROM_CV = np.diag([1.0, -1.0, -1.0, 1.0])
+
+
+@dataclass(frozen=True)
+class DepthNoise:
+    """A D435-like depth noise model, applied to metric depth (seeded by the caller's generator).
+
+    sigma(z) = ``sigma_at_1m`` * z^2 (m): stereo depth error grows with the square of the distance
+    (about 2 % at 2 m on a D435, i.e. ``sigma_at_1m`` = 0.01 m); ``dropout`` is the fraction of valid
+    pixels lost (set to 0, no depth); ``quantum_m`` rounds depth like the 16-bit millimetre stream.
+    """
+
+    sigma_at_1m: float = 0.01
+    dropout: float = 0.01
+    quantum_m: float = 0.001
+
+    def __post_init__(self) -> None:
+        if self.sigma_at_1m < 0 or not 0 <= self.dropout < 1 or self.quantum_m < 0:
+            raise ParameterError("DepthNoise", f"expected sigma_at_1m >= 0, 0 <= dropout < 1, quantum_m >= 0; got {self}")
+
+    def apply(self, depth_m: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """A noisy copy of ``depth_m`` (h, w) float32; invalid pixels (0) stay 0."""
+        valid = depth_m > 0
+        z = depth_m.astype(np.float64)
+        z = z + rng.standard_normal(z.shape) * self.sigma_at_1m * z * z
+        if self.quantum_m > 0:
+            z = np.round(z / self.quantum_m) * self.quantum_m
+        keep = valid & (rng.random(z.shape) >= self.dropout) & (z > 0)
+        return np.where(keep, z, 0.0).astype(np.float32)
+
+
+@dataclass(frozen=True)
+class Segmentation:
+    """Per-pixel object ids of a rendered frame: ``ids`` (h, w) int32 PyBullet body ids (-1: nothing),
+    ``names`` body id -> object name (``ring:red``, ``peg:grey0``, ``base``, ``table``, ``PSM1``)."""
+
+    ids: np.ndarray
+    names: Mapping[int, str]
+
+    def mask(self, name: str) -> np.ndarray:
+        """(h, w) bool: the pixels of object ``name``."""
+        hits = [i for i, n in self.names.items() if n == name]
+        return np.isin(self.ids, hits) if hits else np.zeros(self.ids.shape, bool)
+
+    def visible(self) -> dict[str, int]:
+        """Object name -> number of its pixels in the frame (objects with at least one pixel)."""
+        ids, counts = np.unique(self.ids[self.ids >= 0], return_counts=True)
+        return {self.names.get(int(i), f"body{int(i)}"): int(c) for i, c in zip(ids, counts)}
+
+
+def projection_matrix(K: CameraIntrinsics, near: float = NEAR_M, far: float = FAR_M) -> np.ndarray:
+    """(4, 4) OpenGL projection reproducing the OpenCV pinhole ``K`` exactly (see module docstring)."""
+    w, h = K.width, K.height
+    # An ideal rasteriser sampling pixel centres needs cx + 0.5, cy + 0.5 here; PyBullet's TinyRenderer
+    # samples pixel (u, v) half a pixel left and half a pixel down of that, which these offsets undo
+    # (measured: back-projected peg surfaces then agree to 0.01 mm; tests/test_twin_camera.py).
+    cx_gl, cy_gl = K.cx - 0.5 + 0.5, K.cy + 0.5 + 0.5
+    P = np.zeros((4, 4))
+    P[0, 0] = 2 * K.fx / w
+    P[0, 2] = 1 - 2 * cx_gl / w
+    P[1, 1] = 2 * K.fy / h
+    P[1, 2] = 2 * cy_gl / h - 1
+    P[2, 2] = -(far + near) / (far - near)
+    P[2, 3] = -2 * far * near / (far - near)
+    P[3, 2] = -1.0
+    return P
+
+
+def view_matrix(board_from_camera: np.ndarray) -> np.ndarray:
+    """(4, 4) OpenGL view matrix of an OpenCV-convention camera pose in the board frame."""
+    return np.linalg.inv(np.asarray(board_from_camera, float) @ _GL_FROM_CV)
+
+
+def depth_from_buffer(d: np.ndarray, near: float = NEAR_M, far: float = FAR_M) -> np.ndarray:
+    """OpenGL depth buffer values in [0, 1] -> metric depth along the optical axis (m); 1 -> 0 (nothing)."""
+    d = np.asarray(d, dtype=np.float64)
+    z = far * near / (far - (far - near) * d)
+    return np.where(d >= 1.0, 0.0, z).astype(np.float32)
+
+
+def render_arrays(client: int, K: CameraIntrinsics, board_from_camera: np.ndarray,
+                  renderer: int = pb.ER_TINY_RENDERER) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Render ``client``'s world: rgb (h, w, 3) uint8, depth (h, w) float32 m (0: nothing), ids (h, w) int32."""
+    view = view_matrix(board_from_camera)
+    proj = projection_matrix(K)
+    _, _, rgba, depth, seg = pb.getCameraImage(
+        K.width, K.height, viewMatrix=view.T.reshape(-1).tolist(), projectionMatrix=proj.T.reshape(-1).tolist(),
+        renderer=renderer, physicsClientId=client)
+    rgba = np.asarray(rgba, dtype=np.uint8).reshape(K.height, K.width, 4)
+    ids = np.asarray(seg, dtype=np.int32).reshape(K.height, K.width)
+    depth_m = depth_from_buffer(np.asarray(depth, dtype=np.float32).reshape(K.height, K.width))
+    depth_m[ids < 0] = 0.0
+    return np.ascontiguousarray(rgba[:, :, :3]), depth_m, ids
+
+
+@functools.lru_cache(maxsize=8)
+def _rays(K: CameraIntrinsics) -> np.ndarray:
+    """(h*w, 3) camera-frame rays with Z = 1 for every pixel."""
+    u, v = np.meshgrid(np.arange(K.width, dtype=np.float64), np.arange(K.height, dtype=np.float64))
+    rays = np.stack([(u - K.cx) / K.fx, (v - K.cy) / K.fy, np.ones_like(u)], axis=-1).reshape(-1, 3)
+    rays.setflags(write=False)
+    return rays
+
+
+def frame_to_cloud(frame: RGBDFrame, stride: int = 1) -> np.ndarray:
+    """(k, 6) float array: xyz in the board frame (m; the camera frame if ``board_from_camera`` is None)
+    and rgb in [0, 1], one row per pixel with a valid depth (every ``stride``-th row and column)."""
+    K = frame.intrinsics
+    z = np.asarray(frame.depth_m, dtype=np.float64)
+    if z.shape != (K.height, K.width):
+        raise ParameterError("frame.depth_m", f"expected shape {(K.height, K.width)}, got {z.shape}")
+    if stride != 1:
+        sel = np.zeros(z.shape, bool)
+        sel[::stride, ::stride] = True
+    else:
+        sel = None
+    flat = z.reshape(-1)
+    idx = np.flatnonzero((flat > 0) & np.isfinite(flat) & (True if sel is None else sel.reshape(-1)))
+    pts = _rays(K)[idx] * flat[idx, None]
+    T = frame.board_from_camera
+    if T is not None:
+        pts = pts @ np.asarray(T[:3, :3]).T + np.asarray(T[:3, 3])
+    rgb = frame.rgb.reshape(-1, 3)[idx].astype(np.float64) / 255.0
+    return np.hstack([pts, rgb])
+
+
+def to_open3d(cloud: np.ndarray):
+    """An ``open3d.geometry.PointCloud`` of a (k, 6) xyz + rgb cloud."""
+    import open3d as o3d
+
+    pc = o3d.geometry.PointCloud()
+    pc.points = o3d.utility.Vector3dVector(np.ascontiguousarray(cloud[:, :3], dtype=np.float64))
+    pc.colors = o3d.utility.Vector3dVector(np.ascontiguousarray(np.clip(cloud[:, 3:6], 0, 1), dtype=np.float64))
+    return pc
+
+
+def depth_to_mm16(depth_m: np.ndarray) -> np.ndarray:
+    """Metric depth -> uint16 millimetres (the RealSense aligned-depth encoding; 0: no depth)."""
+    mm = np.round(np.nan_to_num(np.asarray(depth_m, np.float64), nan=0.0) * 1000.0)
+    return np.clip(mm, 0, 65535).astype(np.uint16)
+
+
+def write_rgb_png(path: str | Path, rgb: np.ndarray) -> Path:
+    """Write an (h, w, 3) uint8 RGB image as PNG (atomically)."""
+    import cv2
+
+    ok, buf = cv2.imencode(".png", np.ascontiguousarray(rgb[:, :, ::-1]))
+    if not ok:
+        raise ParameterError(str(path), "OpenCV could not encode the image as PNG")
+    return write_bytes(path, buf.tobytes())
+
+
+def write_depth_png(path: str | Path, depth_m: np.ndarray) -> Path:
+    """Write metric depth as a 16-bit PNG in millimetres (atomically)."""
+    import cv2
+
+    ok, buf = cv2.imencode(".png", depth_to_mm16(depth_m))
+    if not ok:
+        raise ParameterError(str(path), "OpenCV could not encode the depth image as PNG")
+    return write_bytes(path, buf.tobytes())
+
+
+def write_ply(path: str | Path, cloud: np.ndarray) -> Path:
+    """Write a (k, 6) xyz + rgb cloud as a binary PLY (atomically, through open3d)."""
+    import open3d as o3d
+
+    with atomic_path(path, suffix=".ply") as tmp:
+        if not o3d.io.write_point_cloud(str(tmp), to_open3d(cloud), write_ascii=False):
+            raise ParameterError(str(path), "open3d could not write the point cloud")
+    return Path(path)
+
+
+def camera_info(K: CameraIntrinsics, frame_id: str = "camera_color_optical_frame") -> dict:
+    """The fields of a ``sensor_msgs/CameraInfo`` for ``K`` (plumb-bob, no distortion), as plain values."""
+    return {"header_frame_id": frame_id, "height": K.height, "width": K.width, "distortion_model": "plumb_bob",
+            "d": [0.0] * 5, "k": K.matrix().reshape(-1).tolist(), "r": np.eye(3).reshape(-1).tolist(),
+            "p": np.hstack([K.matrix(), np.zeros((3, 1))]).reshape(-1).tolist()}
+
+
+#: RealSense-style topic names for frames written into a recording.
+TOPICS = {"color": "/camera/color/image_raw", "depth": "/camera/aligned_depth_to_color/image_raw",
+          "camera_info": "/camera/color/camera_info"}
