@@ -131,3 +131,40 @@ def test_seek_moves_the_scene(page):
         fk = page["pivots"][arm][300]
         assert np.linalg.norm(np.subtract(s["jaw_pivot"][arm], fk[:3, 3])) < 1e-3
     json.dumps(s)
+
+
+def _state(d) -> dict:
+    return json.loads(d.find_element("id", "ringseg-state").get_attribute("textContent"))
+
+
+def test_timeline_marks_errors_and_seeks_on_click_and_arrow_keys(page):
+    from selenium.webdriver.common.keys import Keys
+
+    d = page["driver"]
+    wrong = d.find_elements("css selector", ".band.identified .seg.misclassified")
+    assert [float(e.get_attribute("data-start")) for e in wrong] == [5.0]  # grasp where the truth says move_ring/extract
+    missed = d.find_elements("css selector", ".band.true .seg.missed")
+    assert [float(e.get_attribute("data-start")) for e in missed] == [6.0]  # extract never identified
+    assert "PSM1 | identified | grasp" in wrong[0].get_attribute("title")
+    wrong[0].click()
+    assert _state(d)["t"] == 5.0 and _state(d)["labels"]["PSM1"] == "grasp"
+    d.find_element("tag name", "body").send_keys(Keys.ARROW_RIGHT)
+    assert _state(d)["t"] == pytest.approx(5.0 + 1 / 30, abs=1e-9)
+    d.find_element("tag name", "body").send_keys(Keys.ARROW_LEFT, Keys.ARROW_LEFT)
+    assert _state(d)["t"] == pytest.approx(5.0 - 1 / 30, abs=1e-9)
+    overlay = d.find_element("id", "label-PSM1").text
+    assert "move_ring" in overlay and "true: move_ring" in overlay
+
+
+def test_gallery_plays_the_instances_of_a_class(page):
+    d = page["driver"]
+    box = d.find_element("css selector", "#gallery details[data-action='move_ring']")
+    box.click()  # open it
+    items = box.find_elements("css selector", "li")
+    assert [i.text for i in items] == ["PSM1 identified 0.00-5.00 s", "PSM1 true 0.00-6.00 s"]
+    d.execute_script("window.ringseg.seek(10)")
+    box.find_element("css selector", "button.play-true").click()
+    s = _state(d)
+    assert s["playing"] is True and 0.0 <= s["t"] < 6.0
+    d.execute_script("window.ringseg.pause()")
+    assert _state(d)["playing"] is False
