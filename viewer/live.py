@@ -24,6 +24,8 @@ from ringseg.errors import RingsegError
 from viewer.animation import Motion, frame_times, pose_rows, resample, resample_poses
 from viewer.chain import link_poses
 from viewer.page import PageInput, build_model, pack_command
+from ringseg.rotations import pose_matrix
+from viewer.scene import colmajor, scene_spec
 
 #: Frame rate of the live animation (meshcat's own clip format is about 93 bytes a node a frame).
 LIVE_FPS = 10.0
@@ -49,20 +51,51 @@ def _clip(path: str, fps: float, rows: np.ndarray) -> dict[str, Any]:
     return {"path": path, "clip": {"fps": fps, "name": "default", "tracks": [t for t in tracks if t["keys"]]}}
 
 
-def animation_command(inp: PageInput, fps: float = LIVE_FPS) -> dict[str, Any]:
-    """meshcat's ``set_animation`` command for the whole replay (links, rings, jaw-pivot markers)."""
+def _node_rows(inp: PageInput, at: np.ndarray) -> dict[str, np.ndarray]:
+    """meshcat path -> (m, 7) pose rows at times ``at`` for every moving node (links, markers, rings)."""
     m: Motion = inp.motion
-    at = frame_times(float(m.time[0]), float(m.time[-1]), fps)
-    clips = []
+    rows: dict[str, np.ndarray] = {}
     for arm in inp.arms:
         q = resample(m.time, m.joints[arm.name], at)
         for link, T in link_poses(arm, q).items():
-            clips.append(_clip(f"/meshcat/{arm.name}/links/{link}", fps, pose_rows(T)))
+            rows[f"/meshcat/{arm.name}/links/{link}"] = pose_rows(T)
     for arm, T in m.jaw_pivot.items():
-        clips.append(_clip(f"/meshcat/{arm}/pivot", fps, resample_poses(m.time, pose_rows(T), at)))
-    for color, rows in m.rings.items():
-        clips.append(_clip(f"/meshcat/rings/{color}", fps, resample_poses(m.time, rows, at)))
+        rows[f"/meshcat/{arm}/pivot"] = resample_poses(m.time, pose_rows(T), at)
+    for color, r in m.rings.items():
+        rows[f"/meshcat/rings/{color}"] = resample_poses(m.time, r, at)
+    return rows
+
+
+def animation_command(inp: PageInput, fps: float = LIVE_FPS) -> dict[str, Any]:
+    """meshcat's ``set_animation`` command for the whole replay (links, rings, jaw-pivot markers)."""
+    at = frame_times(float(inp.motion.time[0]), float(inp.motion.time[-1]), fps)
+    clips = [_clip(path, fps, r) for path, r in _node_rows(inp, at).items()]
     return {"type": "set_animation", "animations": clips, "options": {"play": False, "repetitions": 1}, "path": ""}
+
+
+def first_pose_commands(inp: PageInput) -> list[dict[str, Any]]:
+    """``set_transform`` of every moving node at the recording's start (before the animation is played)."""
+    out = []
+    for path, r in _node_rows(inp, np.asarray(inp.motion.time[:1], float)).items():
+        if np.all(np.isfinite(r[0])):
+            out.append({"type": "set_transform", "path": path,
+                        "matrix": colmajor(pose_matrix(r[0, :3], r[0, 3:7]))})
+    return out
+
+
+def camera_commands(inp: PageInput) -> list[dict[str, Any]]:
+    """Put meshcat's default camera at the page's overview preset (meshcat's camera frame is y up)."""
+    from meshcat.commands import SetProperty, SetTransform
+    from meshcat.path import Path as MPath
+
+    p = scene_spec(inp.scene)["presets"]["overview"]
+    target, pos = np.asarray(p["target"], float), np.asarray(p["position"], float)
+    T = np.eye(4)
+    T[:3, 3] = target
+    d = pos - target
+    return [SetTransform(T, MPath(("Cameras", "default"))).lower(),
+            SetProperty("position", [float(d[0]), float(d[2]), float(-d[1])],
+                        MPath(("Cameras", "default", "rotated", "<object>"))).lower()]
 
 
 def start_server() -> tuple[subprocess.Popen, str, str]:
@@ -138,7 +171,7 @@ def serve(inp: PageInput, seconds: float | None = None, fps: float = LIVE_FPS) -
     proc, zmq_url, web_url = start_server()
     previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
-        send_all(zmq_url, iter(commands + [animation_command(inp, fps)]))
+        send_all(zmq_url, iter(commands + first_pose_commands(inp) + camera_commands(inp) + [animation_command(inp, fps)]))
         print(f"live: {web_url} (zmq {zmq_url}, meshcat-server pid {proc.pid}; Ctrl-C to stop)", flush=True)
         deadline = None if seconds is None else time.monotonic() + seconds
         while deadline is None or time.monotonic() < deadline:
