@@ -102,6 +102,9 @@ def ik(T: np.ndarray, q_ref: np.ndarray | None = None, where: str = "PSM", tol: 
     q[:, 3] = np.unwrap(q[:, 3])
     ref = 0.0 if q_ref is None else float(np.asarray(q_ref, dtype=float)[3])
     q[:, 3] -= 2 * np.pi * np.round((q[0, 3] - ref) / (2 * np.pi))
+    lo, hi = JOINT_LIMITS[3]
+    wrapped = np.mod(q[:, 3] + np.pi, 2 * np.pi) - np.pi
+    q[:, 3] = np.where((q[:, 3] > hi) | (q[:, 3] < lo), wrapped, q[:, 3])
     _check(Ts, q, where, tol)
     return q[0] if single else q
 

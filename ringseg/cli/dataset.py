@@ -1,15 +1,32 @@
-"""`ringseg dataset` (argument definitions and the glue to the implementation)."""
+"""`ringseg dataset test-a|test-b|test-c --seed N --out DIR`: the paper's Test A, B or C performed in the
+twin, written as labelled recordings with DIR/manifest.json."""
 
 from __future__ import annotations
 
 import argparse
-
-from ringseg.errors import RingsegError
+import time
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("args", nargs="*")
+    p.add_argument("kind", choices=("test-a", "test-b", "test-c"),
+                   help="test-a: 9 standard executions by 3 operator profiles; test-b: 1 + 9 noisy copies "
+                        "(beta 0.01..0.09); test-c: standard, fallen, occupied, simultaneous")
+    p.add_argument("--seed", type=int, default=0, help="random seed (same seed, same bytes)")
+    p.add_argument("--out", required=True, help="output folder (must be new or empty)")
+    p.add_argument("--format", choices=("bag", "mcap"), default="bag", help="ROS 1 .bag (default) or ROS 2 .mcap")
+    p.add_argument("--frames-hz", type=float, default=None, metavar="HZ",
+                   help="also record the scene camera's RGB-D frames at HZ (slow: about 0.3 s a frame)")
+    p.add_argument("--overwrite", action="store_true", help="write into a non-empty folder, replacing our own files")
 
 
 def run(args: argparse.Namespace) -> int:
-    raise RingsegError("ringseg dataset", "this command is not in this build yet")
+    from ringseg.io import write_recording
+    from twin.dataset import make_dataset, read_manifest, summarize
+
+    t0 = time.perf_counter()
+    manifest = make_dataset(args.kind, args.seed, args.out, write_recording, fmt=args.format,
+                            frames_hz=args.frames_hz, overwrite=args.overwrite)
+    entries = read_manifest(manifest)
+    print(summarize(entries))
+    print(f"{manifest}: {len(entries)} recordings in {time.perf_counter() - t0:.1f} s")
+    return 0

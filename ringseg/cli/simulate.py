@@ -1,15 +1,45 @@
-"""`ringseg simulate` (argument definitions and the glue to the implementation)."""
+"""`ringseg simulate --scenario S --operator O --seed N --out FILE`: one labelled ring-transfer recording
+performed in the twin (FILE.bag or FILE.mcap, with FILE.labels.json and FILE.scene.json beside it)."""
 
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
-from ringseg.errors import RingsegError
+from ringseg.errors import InputFileError
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("args", nargs="*")
+    p.add_argument("--scenario", default="standard",
+                   help="standard | occupied | fallen | simultaneous | random (default standard)")
+    p.add_argument("--operator", default="intermediate", help="expert | intermediate | novice (default intermediate)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (same seed, same bytes)")
+    p.add_argument("--out", required=True, help="output recording: .bag (ROS 1) or .mcap (ROS 2)")
+    p.add_argument("--frames-hz", type=float, default=None, metavar="HZ",
+                   help="also record the scene camera's RGB-D frames at HZ (slow: about 0.3 s a frame)")
+    p.add_argument("--overwrite", action="store_true", help="replace FILE and its sidecars if they exist")
 
 
 def run(args: argparse.Namespace) -> int:
-    raise RingsegError("ringseg simulate", "this command is not in this build yet")
+    from ringseg.io import write_recording
+    from ringseg.labels import labels_path_for
+    from twin.dataset import write_execution
+    from twin.execute import execute
+    from twin.operators import get_operator
+    from twin.scenarios import make_scenario
+    from twin.scene import scene_path_for
+
+    out = Path(args.out)
+    if out.suffix.lower() not in (".bag", ".mcap"):
+        raise InputFileError(out, "expected a .bag (ROS 1) or .mcap (ROS 2) file name")
+    get_operator(args.operator)
+    scenario = make_scenario(args.scenario, args.seed)
+    existing = [p for p in (out, labels_path_for(out), scene_path_for(out)) if p.exists()]
+    if existing and not args.overwrite:
+        raise InputFileError(existing[0], "exists already; choose another --out or pass --overwrite")
+    ex = execute(scenario, args.operator, args.seed, frames_hz=args.frames_hz)
+    entry = write_execution(ex.trace, ex, out, write_recording, frames=ex.frames)
+    print(f"{out}: {scenario.name} by {args.operator} (seed {args.seed}), {ex.trace.duration:.1f} s, "
+          f"{entry['actions']} actions, {len(ex.frames)} camera frames; labels {labels_path_for(out).name}, "
+          f"scene {scene_path_for(out).name}")
+    return 0

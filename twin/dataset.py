@@ -1,0 +1,162 @@
+"""The paper's datasets, performed in the twin: Test A, Test B and Test C, with ``manifest.json``.
+
+- ``test-a``: 9 executions in standard conditions, 3 by each operator profile (expert, intermediate,
+  novice);
+- ``test-b``: one standard execution (the paper's autonomous execution, learned from the same
+  humans: here the ``intermediate`` profile) and 9 copies with Test B noise, beta = 0.01 ... 0.09;
+  the labels carry over;
+- ``test-c``: the noiseless standard execution of Test B, ``fallen``, ``occupied``, ``simultaneous``.
+
+Every recording ``NAME.bag`` (or ``.mcap``) has ``NAME.labels.json`` and ``NAME.scene.json`` beside
+it. ``manifest.json``: ``{"recordings": [{"path", "labels", "scene", "scenario", "operator", "seed",
+"beta", "actions"}]}`` with paths relative to the dataset folder. Same seed, same bytes.
+
+Recordings are written by a ``writer(trace, path, frames=...)`` given by the caller (the command line
+passes :func:`ringseg.io.write_recording`), so the twin does not depend on the readers and writers.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ringseg.atomic import write_json
+from ringseg.errors import InputFileError, ParameterError
+from ringseg.labels import labels_path_for
+from ringseg.model import Provenance, RGBDFrame, Trace
+from ringseg.progress import progress
+from twin.execute import RATE_HZ, Execution, arm_trace, execute
+from twin.ik import ik
+from twin.noise import perturb_poses
+from twin.scenarios import make_scenario
+from twin.scene import write_scene, scene_path_for
+
+KINDS: tuple[str, ...] = ("test-a", "test-b", "test-c")
+OPERATORS: tuple[str, ...] = ("expert", "intermediate", "novice")
+BETAS: tuple[float, ...] = tuple(round(0.01 * k, 2) for k in range(1, 10))
+SUFFIXES = {"bag": ".bag", "mcap": ".mcap"}
+
+Writer = Callable[..., Path]
+
+
+@dataclass(frozen=True)
+class Item:
+    """One recording of a dataset: ``scenario`` by ``operator`` with ``seed``; ``beta`` for a noisy copy."""
+
+    name: str
+    scenario: str
+    operator: str
+    seed: int
+    beta: float | None = None
+
+
+def items(kind: str, seed: int) -> list[Item]:
+    """The recordings of dataset ``kind`` for ``seed``, in manifest order."""
+    if kind not in KINDS:
+        raise ParameterError("dataset", f"expected one of {', '.join(KINDS)}, got {kind!r}")
+    base = 1000 * int(seed)
+    if kind == "test-a":
+        return [Item(f"test-a-{3 * i + j + 1:02d}-standard-{op}", "standard", op, base + 3 * i + j)
+                for i, op in enumerate(OPERATORS) for j in range(3)]
+    reference = Item("test-b-00-standard-intermediate", "standard", "intermediate", base + 100)
+    if kind == "test-b":
+        return [reference] + [Item(f"test-b-{k:02d}-standard-beta{b:.2f}", "standard", "intermediate",
+                                   reference.seed, b) for k, b in enumerate(BETAS, start=1)]
+    return [Item("test-c-01-standard", "standard", "intermediate", reference.seed),
+            Item("test-c-02-fallen", "fallen", "intermediate", base + 201),
+            Item("test-c-03-occupied", "occupied", "intermediate", base + 202),
+            Item("test-c-04-simultaneous", "simultaneous", "intermediate", base + 203)]
+
+
+def perform(item: Item, frames_hz: float | None = None) -> Execution:
+    """Perform an item's scenario in the twin (the noiseless execution)."""
+    return execute(make_scenario(item.scenario, item.seed), item.operator, item.seed, frames_hz=frames_hz)
+
+
+def noisy_copy(ex: Execution, beta: float, seed: int) -> Trace:
+    """A copy of ``ex``'s trace with Test B noise of level ``beta`` on both arms' poses and jaws; joints
+    follow by inverse kinematics so the recording stays consistent; the labels carry over."""
+    rng = np.random.default_rng([int(seed), int(round(beta * 1000)), 4099])
+    arms = {}
+    for name, arm in ex.trace.arms.items():
+        T_rcm = np.asarray(ex.scenario.scene.board_from_rcm[name], dtype=float)
+        T, jaw = perturb_poses(ex.pivot[name], arm.jaw, RATE_HZ, beta, rng)
+        q = ik(np.linalg.inv(T_rcm)[None] @ T, q_ref=arm.joints[0], where=f"{name} (noise beta {beta})")
+        arms[name] = arm_trace(name, q, jaw, T_rcm)
+    return Trace(time=ex.trace.time, arms=arms, segments=ex.trace.segments,
+                 source=Provenance(path=f"{ex.trace.source.path} + noise beta {beta}", format="memory"))
+
+
+def write_execution(trace: Trace, ex: Execution, path: Path, writer: Writer,
+                    frames: Sequence[RGBDFrame] = ()) -> dict[str, object]:
+    """Write a recording, its labels (by the writer) and its scene beside it; the manifest entry."""
+    writer(trace, path, frames=frames)
+    if not labels_path_for(path).exists():
+        raise InputFileError(path, "the writer wrote no labels sidecar")
+    write_scene(ex.scenario.scene, scene_path_for(path))
+    return {"path": path.name, "labels": labels_path_for(path).name, "scene": scene_path_for(path).name,
+            "scenario": ex.scenario.name, "operator": ex.operator, "seed": ex.seed, "beta": None,
+            "actions": len(trace.segments or ())}
+
+
+def check_output_dir(out: Path, overwrite: bool) -> None:
+    """Refuse to write into a non-empty folder unless ``overwrite`` (then only our own names are replaced)."""
+    if out.exists() and not out.is_dir():
+        raise InputFileError(out, "exists and is not a folder")
+    if out.is_dir() and any(out.iterdir()) and not overwrite:
+        raise InputFileError(out, "exists and is not empty; choose a new folder or pass --overwrite")
+
+
+def make_dataset(kind: str, seed: int, out: str | Path, writer: Writer, *, fmt: str = "bag",
+                 frames_hz: float | None = None, overwrite: bool = False) -> Path:
+    """Perform and write dataset ``kind`` into folder ``out``; returns the path of ``manifest.json``."""
+    if fmt not in SUFFIXES:
+        raise ParameterError("--format", f"expected one of {', '.join(SUFFIXES)}, got {fmt!r}")
+    todo = items(kind, seed)
+    out = Path(out)
+    check_output_dir(out, overwrite)
+    out.mkdir(parents=True, exist_ok=True)
+    entries: list[dict[str, object]] = []
+    done: dict[tuple[str, str, int], Execution] = {}
+    for it in progress(todo, desc=f"{kind} (seed {seed})"):
+        key = (it.scenario, it.operator, it.seed)
+        if key not in done:
+            done[key] = perform(it, frames_hz=frames_hz)
+        ex = done[key]
+        trace = ex.trace if it.beta is None else noisy_copy(ex, it.beta, it.seed)
+        frames = ex.frames if it.beta is None else ()
+        entry = write_execution(trace, ex, out / f"{it.name}{SUFFIXES[fmt]}", writer, frames=frames)
+        entry["beta"] = it.beta
+        entries.append(entry)
+    return write_json(out / "manifest.json", {"kind": kind, "seed": int(seed), "recordings": entries})
+
+
+def read_manifest(path: str | Path) -> list[dict[str, object]]:
+    """The recordings listed by a dataset's ``manifest.json`` (paths made absolute)."""
+    path = Path(path)
+    try:
+        obj = json.loads(path.read_text(encoding="utf-8"))
+        recs = obj["recordings"]
+    except FileNotFoundError:
+        raise InputFileError(path, "no such manifest") from None
+    except (json.JSONDecodeError, KeyError, TypeError) as exc:
+        raise InputFileError(path, f'expected JSON with a "recordings" list ({exc})') from None
+    out = []
+    for r in recs:
+        r = dict(r)
+        for k in ("path", "labels", "scene"):
+            if k in r:
+                r[k] = str(path.parent / str(r[k]))
+        out.append(r)
+    return out
+
+
+def summarize(entries: Iterable[dict[str, object]]) -> str:
+    """One line per recording: name, scenario, operator, actions."""
+    return "\n".join(f"{Path(str(e['path'])).name}: {e['scenario']} / {e['operator']}"
+                     f"{'' if e.get('beta') is None else ' / beta ' + str(e['beta'])}, {e['actions']} actions"
+                     for e in entries)
