@@ -1,7 +1,7 @@
 """RGB-D frame -> coloured points in the board frame; frame checks; decoding of raw images.
 
-Back-projection (OpenCV axes, pixel centres at +0.5): X = (u + 0.5 - cx) z / fx,
-Y = (v + 0.5 - cy) z / fy, Z = z, then ``board_from_camera``. Depth 0, NaN or inf is unknown.
+Back-projection (OpenCV/ROS convention, pixel (u, v) centred at u, v): X = (u - cx) z / fx,
+Y = (v - cy) z / fy, Z = z, then ``board_from_camera``. Depth 0, NaN or inf is unknown.
 """
 
 from __future__ import annotations
@@ -49,7 +49,7 @@ def backproject(frame: RGBDFrame, rows: np.ndarray, cols: np.ndarray) -> tuple[n
     keep = np.isfinite(z) & (z > 0)
     z, r, c = z[keep], rows[keep], cols[keep]
     K = frame.intrinsics
-    pc = np.stack([(c + 0.5 - K.cx) * z / K.fx, (r + 0.5 - K.cy) * z / K.fy, z], axis=1)
+    pc = np.stack([(c - K.cx) * z / K.fx, (r - K.cy) * z / K.fy, z], axis=1)
     T = np.asarray(frame.board_from_camera, dtype=float)
     return pc @ T[:3, :3].T + T[:3, 3], keep
 
@@ -70,13 +70,17 @@ def frame_to_cloud(frame: RGBDFrame, stride: int = 1, where: str = "frame") -> n
 
 
 def check_cloud(cloud: np.ndarray, where: str = "cloud") -> np.ndarray:
-    """A (k, 6) xyzrgb cloud with the rows of non-finite xyz dropped; :class:`TopicError` if none is left."""
+    """A (k, 6) xyzrgb cloud with the rows of non-finite xyz dropped and colours in 0..255 (a cloud
+    whose colours are all within [0, 1] is scaled by 255); :class:`TopicError` if no row is left."""
     a = np.asarray(cloud, dtype=np.float64)
     if a.ndim != 2 or a.shape[1] != 6:
         raise TopicError(where, f"expected an (n, 6) x y z r g b cloud, got shape {a.shape}")
     a = a[np.all(np.isfinite(a[:, :3]), axis=1)]
     if len(a) == 0:
         raise TopicError(where, "the point cloud is empty or all NaN")
+    if np.nanmax(a[:, 3:6]) <= 1.0:
+        a = a.copy()
+        a[:, 3:6] *= 255.0
     return a
 
 

@@ -16,14 +16,15 @@ from ringseg.errors import ParameterError
 
 HSVBox = tuple[tuple[int, int, int], tuple[int, int, int]]
 
-#: Default ranges: saturated ring/peg colours, low-saturation mid-value grey pegs, a light board.
+#: Default ranges (fitted to the twin's renders with fit_hsv_ranges, then widened): saturated ring and
+#: peg colours, low-saturation mid-value grey pegs, the pale green board.
 DEFAULT_HSV_RANGES: dict[str, list[HSVBox]] = {
     "red": [((0, 110, 60), (8, 255, 255)), ((170, 110, 60), (179, 255, 255))],
     "yellow": [((20, 110, 60), (35, 255, 255))],
     "green": [((45, 90, 50), (85, 255, 255))],
     "blue": [((100, 110, 50), (130, 255, 255))],
     "grey": [((0, 0, 70), (179, 40, 185))],
-    "board": [((0, 0, 190), (179, 70, 255))],
+    "board": [((45, 30, 110), (75, 120, 230))],
 }
 
 

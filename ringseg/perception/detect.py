@@ -51,6 +51,8 @@ class PerceptionConfig:
         min_blob_pixels: connected components of a colour mask smaller than this are noise.
         max_height: highest peg top above the board.
         detect_base: find the plate's plane and centre p_b.
+        ray_residuals: fit rings by their depth residuals along the camera's rays (unbiased under
+            depth noise) rather than by geometric distance; needs the camera pose (not for clouds).
         seed: RANSAC seed (deterministic).
     """
 
@@ -68,6 +70,7 @@ class PerceptionConfig:
     ring_tolerance: float = 0.0015
     min_points: int = 20
     detect_base: bool = True
+    ray_residuals: bool = True
     seed: int = 0
 
 
@@ -147,13 +150,14 @@ def _name_grey(tips: list[np.ndarray], ids: list[str], cfg: PerceptionConfig) ->
 
 def _detect_points(by_colour: Mapping[str, np.ndarray], board: np.ndarray | None, ring_radius: float,
                    cfg: PerceptionConfig, t0: float, pixels: Mapping[str, int],
-                   board_clipped: bool = False, camera_xy: np.ndarray | None = None) -> Detection:
+                   board_clipped: bool = False, camera: np.ndarray | None = None) -> Detection:
     rng = np.random.default_rng(cfg.seed)
     search = cfg.peg_radius + 0.5 * (ring_radius - cfg.tube_radius - cfg.peg_radius)
     rings: dict[str, RingFit] = {}
     pegs: dict[str, PegFit] = {}
     missing: dict[str, str] = {}
-    peg_kw = dict(max_height=cfg.max_height, peg_height=cfg.peg_height, camera_xy=camera_xy, rng=rng)
+    peg_kw = dict(max_height=cfg.max_height, peg_height=cfg.peg_height,
+                  camera_xy=None if camera is None else camera[:2], rng=rng)
     for colour in (*COLORS, "grey"):
         pts = by_colour.get(colour, np.zeros((0, 3)))
         ids = [p for p in cfg.peg_ids if (p.rstrip("0123456789") == colour)]
@@ -177,7 +181,7 @@ def _detect_points(by_colour: Mapping[str, np.ndarray], board: np.ndarray | None
         if colour == "grey":
             continue
         ring, why = fit_ring(pts[remaining], ring_radius, cfg.tube_radius, tolerance=cfg.ring_tolerance,
-                             min_points=cfg.min_points, rng=rng)
+                             min_points=cfg.min_points, viewpoint=camera if cfg.ray_residuals else None, rng=rng)
         if ring is None:
             missing[f"ring:{colour}"] = f"no {colour} pixels" if len(pts) == 0 else why
         else:
@@ -241,7 +245,7 @@ def detect(frame: RGBDFrame, *, ring_radius: float, config: PerceptionConfig | N
                            or cols.max() == mb.shape[1] - 1)
         board, _ = backproject(frame, rows * b, cols * b)
     return _detect_points(by_colour, board, ring_radius, cfg, t0, pixels, clipped,
-                          camera_xy=np.asarray(frame.board_from_camera, float)[:2, 3])
+                          camera=np.asarray(frame.board_from_camera, float)[:3, 3])
 
 
 def detect_cloud(cloud: np.ndarray, *, ring_radius: float, config: PerceptionConfig | None = None,

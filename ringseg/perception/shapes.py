@@ -75,39 +75,67 @@ def _tangents(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def refine_circle(points: np.ndarray, centre: np.ndarray, normal: np.ndarray, radius: float,
-                  tube_radius: float, huber: float, iterations: int = 8) -> tuple[np.ndarray, np.ndarray]:
+                  tube_radius: float, huber: float, iterations: int = 8,
+                  fit_tube: bool = False, viewpoint: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, float]:
     """Robust (Huber-weighted) Gauss-Newton fit of a circle's centre (3,) and unit normal (3,) to
-    points on the surface of a torus (residual: distance to the circle - ``tube_radius``), with an
-    analytic Jacobian; the normal is updated by small rotations in its tangent plane."""
+    points on the surface of a torus (residual: distance to the circle - tube radius), with an
+    analytic Jacobian; the normal is updated by small rotations in its tangent plane. With
+    ``fit_tube`` the tube radius is a free parameter too (depth noise folded about the tube's centre
+    line then widens the tube instead of shifting the centre).
+
+    With ``viewpoint`` (the camera centre, (3,)) the residual is measured along each point's viewing
+    ray, to the camera-facing side of the tube (locally a sphere of the tube's radius about the
+    nearest centre-line point), where the ray meets it: depth noise moves points along their rays,
+    and the geometric distance of such points is biased when the noise is not small against the tube
+    (by +0.7 mm towards the camera for 1.2 mm noise on a 2 mm tube). Points whose ray misses the tube
+    keep the geometric residual. Returns (centre, normal, tube radius)."""
     c = np.asarray(centre, float).copy()
     n = np.asarray(normal, float) / np.linalg.norm(normal)
+    rt = float(tube_radius)
+    m = 6 if fit_tube else 5
+    rays = None
+    if viewpoint is not None:
+        rays = points - np.asarray(viewpoint, float)
+        rays /= np.sqrt(np.einsum("ij,ij->i", rays, rays))[:, None]
     for _ in range(iterations):
         d = points - c
         h = d @ n
         radial = d - h[:, None] * n
-        rho = np.maximum(np.linalg.norm(radial, axis=1), 1e-9)
+        rho = np.maximum(np.sqrt(np.einsum("ij,ij->i", radial, radial)), 1e-9)
         u = radial / rho[:, None]
         s = rho - radius
         D = np.maximum(np.sqrt(s * s + h * h), 1e-9)
-        r = D - tube_radius
+        r = D - rt
         e1, e2 = _tangents(n)
         k = h * radius / (D * rho)
-        J = np.empty((len(points), 5))
+        J = np.empty((len(points), m))
         J[:, :3] = -(s / D)[:, None] * u - (h / D)[:, None] * n
         J[:, 3] = k * (d @ e1)
         J[:, 4] = k * (d @ e2)
+        if fit_tube:
+            J[:, 5] = -1.0
+        if rays is not None:
+            pq = d - radius * u  # from the nearest centre-line point to the point
+            b = np.einsum("ij,ij->i", rays, pq)
+            disc = b * b - (D * D - rt * rt)
+            hit = (disc >= 0) & (b < 0)
+            cos = np.maximum(-b / D, 0.2)
+            r = np.where(hit, -b - np.sqrt(np.maximum(disc, 0.0)), r)  # signed like D - rt
+            J[hit, :5] /= cos[hit, None]
         w = np.where(np.abs(r) <= huber, 1.0, huber / np.maximum(np.abs(r), 1e-12))
         Jw = J * w[:, None]
         try:
-            step = np.linalg.solve(Jw.T @ J + 1e-12 * np.eye(5), -(Jw.T @ r))
+            step = np.linalg.solve(Jw.T @ J + 1e-12 * np.eye(m), -(Jw.T @ r))
         except np.linalg.LinAlgError:
             break
         c = c + step[:3]
         n = n + step[3] * e1 + step[4] * e2
         n /= np.linalg.norm(n)
+        if fit_tube:
+            rt = float(np.clip(rt + step[5], 0.25 * tube_radius, 4.0 * tube_radius))
         if abs(step).max() < 2e-6:
             break
-    return c, (n if n[2] >= 0 else -n)
+    return c, (n if n[2] >= 0 else -n), rt
 
 
 def _plane_circle(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -124,18 +152,19 @@ def _plane_circle(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _best_of(q: np.ndarray, starts: list[tuple[np.ndarray, np.ndarray]], radius: float, tube_radius: float,
-             huber: float, tolerance: float, good_fraction: float = 0.85) -> tuple[np.ndarray, np.ndarray]:
+             huber: float, tolerance: float, good_fraction: float = 0.85,
+             viewpoint: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, float]:
     """Refine from each start in turn; stop at the first that puts ``good_fraction`` of the points
     within ``tolerance`` of the torus; else keep the result of lowest Huber cost."""
-    best, best_cost = starts[0], np.inf
+    best, best_cost = (*starts[0], tube_radius), np.inf
     for c0, n0 in starts:
         if not (np.all(np.isfinite(c0)) and np.all(np.isfinite(n0))):
             continue
-        c, n = refine_circle(q, c0, n0, radius, tube_radius, huber)
-        r = np.abs(torus_distance(q, c, n, radius) - tube_radius)
+        c, n, rt = refine_circle(q, c0, n0, radius, tube_radius, huber, viewpoint=viewpoint)
+        r = np.abs(torus_distance(q, c, n, radius) - rt)
         cost = float(np.sum(np.where(r <= huber, 0.5 * r * r, huber * (r - 0.5 * huber))))
         if cost < best_cost:
-            best, best_cost = (c, n), cost
+            best, best_cost = (c, n, rt), cost
         if np.mean(r < tolerance) >= good_fraction:
             break
     return best
@@ -156,7 +185,7 @@ def _subset(n: int, k: int, rng: np.random.Generator) -> np.ndarray:
 
 def fit_ring(points: np.ndarray, ring_radius: float, tube_radius: float, *, iterations: int = 48,
              tolerance: float = 0.0015, min_points: int = 25, min_coverage: float = 0.3,
-             max_rms: float = 0.0012, max_score_points: int = 200,
+             max_rms: float = 0.0012, max_score_points: int = 200, viewpoint: np.ndarray | None = None,
              rng: np.random.Generator | None = None) -> tuple[RingFit | None, str]:
     """Find one ring in (N, 3) points: (fit, "") or (None, why not).
 
@@ -184,9 +213,9 @@ def fit_ring(points: np.ndarray, ring_radius: float, tube_radius: float, *, iter
         return None, f"too few points on a ring ({int(inl.sum())} < {min_points})"
     q = points[inl]
     q = q[_subset(len(q), max_score_points, rng)]
-    c, nrm = _best_of(q, [_plane_circle(q), (centre[best], normal[best])], ring_radius, tube_radius,
-                      tolerance / 2, tolerance)
-    r_all = torus_distance(points, c, nrm, ring_radius) - tube_radius
+    c, nrm, rt = _best_of(q, [_plane_circle(q), (centre[best], normal[best])], ring_radius, tube_radius,
+                      tolerance / 2, tolerance, viewpoint=viewpoint)
+    r_all = torus_distance(points, c, nrm, ring_radius) - rt
     inl = np.abs(r_all) < tolerance
     if inl.sum() < min_points:
         return None, f"too few points on the refined ring ({int(inl.sum())} < {min_points})"

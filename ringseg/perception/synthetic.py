@@ -2,7 +2,7 @@
 
 Used by the perception tests and benchmark: torus rings, capped-cylinder pegs and a box base plate
 (top surface at z = 0, board frame), flat-coloured, seen by a pinhole camera. Depth is the z along
-the optical axis (pixel centres at ``u + 0.5``, as in ``docs/perception.md``), optional Gaussian noise.
+the optical axis (pixel (u, v) centred at u, v, the OpenCV convention), optional Gaussian noise.
 """
 
 from __future__ import annotations
@@ -64,7 +64,7 @@ def default_camera(width: int = 640, height: int = 480, distance: float = 0.35,
     """A RealSense-like pinhole looking at the board centre from ``distance`` m, ``elevation_deg``
     above the board (90: straight down, as the twin's default camera; less: from -y)."""
     f = 615.0 * width / 640.0
-    K = CameraIntrinsics(width, height, f, f, width / 2.0, height / 2.0)
+    K = CameraIntrinsics(width, height, f, f, (width - 1) / 2.0, (height - 1) / 2.0)
     el = np.radians(elevation_deg)
     eye = np.array([0.0, -distance * np.cos(el), distance * np.sin(el)])
     z = -eye / np.linalg.norm(eye)
@@ -117,7 +117,7 @@ def render_synthetic(scene: SyntheticScene, intrinsics: CameraIntrinsics, board_
         rs.add_triangles(o3d.t.geometry.TriangleMesh.from_legacy(m))
         names.append(name)
     K = intrinsics
-    u, v = np.meshgrid(np.arange(K.width) + 0.5, np.arange(K.height) + 0.5)
+    u, v = np.meshgrid(np.arange(K.width, dtype=float), np.arange(K.height, dtype=float))
     dirs_c = np.stack([(u - K.cx) / K.fx, (v - K.cy) / K.fy, np.ones_like(u)], -1).reshape(-1, 3)
     R, t = board_from_camera[:3, :3], board_from_camera[:3, 3]
     dirs = dirs_c @ R.T
