@@ -183,7 +183,11 @@ def _detect_points(by_colour: Mapping[str, np.ndarray], board: np.ndarray | None
         ring, why = fit_ring(pts[remaining], ring_radius, cfg.tube_radius, tolerance=cfg.ring_tolerance,
                              min_points=cfg.min_points, viewpoint=camera if cfg.ray_residuals else None, rng=rng)
         if ring is None:
-            missing[f"ring:{colour}"] = f"no {colour} pixels" if len(pts) == 0 else why
+            if len(pts) == 0:
+                why = f"no {colour} pixels"
+            elif not remaining.any():
+                why = f"no {colour} pixels besides the {colour} peg's"
+            missing[f"ring:{colour}"] = why
         else:
             rings[colour] = ring
     plane = None

@@ -18,7 +18,7 @@ from ringseg.model import CameraIntrinsics, ObjectPoses, RGBDFrame
 #: Flat RGB colours of the synthetic scene.
 RGB: dict[str, tuple[int, int, int]] = {
     "red": (200, 30, 30), "green": (30, 170, 50), "blue": (30, 60, 200), "yellow": (220, 200, 30),
-    "grey": (128, 128, 128), "board": (235, 225, 200), "arm": (40, 40, 45), "background": (20, 20, 20),
+    "grey": (128, 128, 128), "board": (140, 178, 140), "arm": (40, 40, 45), "background": (20, 20, 20),
 }
 
 
