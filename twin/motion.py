@@ -51,7 +51,7 @@ class Motion:
 def min_jerk(s: np.ndarray) -> np.ndarray:
     """Minimum-jerk position profile 10 s^3 - 15 s^4 + 6 s^5 on s clipped to [0, 1]."""
     s = np.clip(s, 0.0, 1.0)
-    return s ** 3 * (10.0 - 15.0 * s + 6.0 * s * s)
+    return np.clip(s ** 3 * (10.0 - 15.0 * s + 6.0 * s * s), 0.0, 1.0)
 
 
 def _ramp(t: np.ndarray, t0: float, dur: float) -> np.ndarray:

@@ -1,0 +1,56 @@
+"""Test B noise: S(f) = beta / f^7.5 above the corner, power above 1.5 Hz below 5 % of beta; seeded."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.signal import welch
+
+from ringseg.errors import ParameterError
+from twin.dataset import BETAS, noisy_copy
+from twin.execute import execute
+from twin.kinematics import fk
+from twin.noise import CORNER_HZ, LAMBDA, colored_noise, spectrum
+from twin.scenarios import make_scenario
+
+
+@pytest.mark.parametrize("beta", BETAS)
+def test_noise_power_above_the_hand_frequency_is_below_five_percent_of_beta(beta):
+    x = colored_noise(30000, 100.0, beta, np.random.default_rng(int(beta * 100)), channels=3)
+    f, P = welch(x, fs=100.0, nperseg=2048, axis=0)
+    P = P.mean(axis=1)
+    df = f[1] - f[0]
+    assert P[f > 1.5].sum() * df < 0.05 * beta
+    band = (f > 1.1) & (f < 2.5)  # the paper's S(f) = beta / f^lambda there
+    ratio = P[band] / (beta / f[band] ** LAMBDA)
+    assert 0.6 < np.median(ratio) < 1.4
+    total = x.var(axis=0).mean()
+    expect = beta * CORNER_HZ ** (1 - LAMBDA) * (np.pi / LAMBDA) / np.sin(np.pi / LAMBDA)
+    assert 0.7 * expect < total < 1.3 * expect
+
+
+def test_noise_is_seeded():
+    a = colored_noise(500, 100.0, 0.03, np.random.default_rng(5))
+    b = colored_noise(500, 100.0, 0.03, np.random.default_rng(5))
+    c = colored_noise(500, 100.0, 0.03, np.random.default_rng(6))
+    assert np.array_equal(a, b) and not np.allclose(a, c)
+    assert spectrum(1.5, 1.0) < 0.05  # the paper's reason for lambda = 7.5
+    with pytest.raises(ParameterError, match="beta"):
+        colored_noise(100, 100.0, 0.0, np.random.default_rng(0))
+
+
+def test_noisy_copy_keeps_labels_and_a_consistent_recording():
+    ex = execute(make_scenario("simultaneous", 2), "expert", 2)
+    devs = []
+    for beta in (0.01, 0.09):
+        tr = noisy_copy(ex, beta, seed=2)
+        assert tr.segments == ex.trace.segments and np.array_equal(tr.time, ex.trace.time)
+        for name, arm in tr.arms.items():
+            T = np.asarray(ex.scenario.scene.board_from_rcm[name])[None] @ fk(arm.joints)
+            assert np.allclose(T[:, :3, 3], arm.position, atol=1e-9)  # joints, poses agree
+            assert np.allclose(fk(arm.joints)[:, :3, 3], arm.local_position, atol=1e-9)
+            devs.append(np.std(arm.position - ex.trace.arms[name].position))
+        assert not np.allclose(tr.arms["PSM1"].jaw, ex.trace.arms["PSM1"].jaw)
+    assert np.mean(devs[2:]) > 2 * np.mean(devs[:2])  # std grows like sqrt(beta): 3x from 0.01 to 0.09
+    assert 0.0003 < np.mean(devs[:2]) < 0.002  # about a millimetre at beta = 0.01
+    assert np.array_equal(noisy_copy(ex, 0.05, 2).arms["PSM2"].joints, noisy_copy(ex, 0.05, 2).arms["PSM2"].joints)
