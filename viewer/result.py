@@ -2,13 +2,15 @@
 
 Format: ``{"mode", "frames", "parameters", "segments": [{"recording", "start", "end", "arms", "action",
 "distance", "fluents"}]}`` with times in seconds and ``arms`` a list of arm names. A segment acting with
-two arms becomes one :class:`Segment` per arm; a segment with no acting arm is not drawn.
+two arms becomes one :class:`Segment` per arm; a segment with no acting arm (``"arms": []``) still has the
+execution's action and is given to every arm of the recording.
 """
 
 from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -29,8 +31,12 @@ def _same_recording(name: str, recording: str | Path) -> bool:
     return p.name == rec.name
 
 
-def parse_result(obj: Any, where: str, recording: str | Path) -> tuple[Segment, ...]:
-    """The segments of ``recording`` in a decoded result object, validated field by field."""
+def parse_result(obj: Any, where: str, recording: str | Path,
+                 all_arms: Sequence[str] = ("PSM1", "PSM2")) -> tuple[Segment, ...]:
+    """The segments of ``recording`` in a decoded result object, validated field by field.
+
+    ``all_arms``: the arms a segment with an empty ``arms`` list is given to.
+    """
     if not isinstance(obj, dict) or not isinstance(obj.get("segments"), list):
         raise InputFileError(where, 'expected a JSON object with a "segments" list')
     out: list[Segment] = []
@@ -56,14 +62,15 @@ def parse_result(obj: Any, where: str, recording: str | Path) -> tuple[Segment, 
         if not isinstance(action, str) or not action:
             raise InputFileError(f"{key}.action", f"expected an action id, got {action!r}")
         if _same_recording(rec, recording):
-            out.extend(Segment(float(s["start"]), float(s["end"]), a, action) for a in arms)
+            out.extend(Segment(float(s["start"]), float(s["end"]), a, action) for a in (arms or all_arms))
     if not out and names:
         raise InputFileError(where, f"no segment of recording {str(recording)!r} "
                              f"(recordings in the result: {', '.join(sorted(names))})")
     return tuple(sorted(out, key=lambda g: (g.start, g.arm)))
 
 
-def read_result(path: str | Path, recording: str | Path) -> tuple[Segment, ...]:
+def read_result(path: str | Path, recording: str | Path,
+                all_arms: Sequence[str] = ("PSM1", "PSM2")) -> tuple[Segment, ...]:
     """Identified segments of ``recording`` from the result file ``path`` (:class:`InputFileError` if bad)."""
     path = Path(path)
     try:
@@ -72,4 +79,4 @@ def read_result(path: str | Path, recording: str | Path) -> tuple[Segment, ...]:
         raise InputFileError(path, "result file not found") from None
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise InputFileError(path, f"not valid JSON ({exc})") from None
-    return parse_result(obj, str(path), recording)
+    return parse_result(obj, str(path), recording, all_arms)

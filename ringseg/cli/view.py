@@ -74,14 +74,15 @@ def build_input(recording: str | Path, trace: Any, scene: Any, replay: Any, iden
     time = np.asarray(replay.time, dtype=float)
     trace_time = np.asarray(trace.time, dtype=float)
     models, joints, names = [], {}, {}
+    same = len(trace_time) == len(time) and np.allclose(trace_time, time)
     for arm, T in scene.board_from_rcm.items():
         at = trace.arms.get(arm)
-        if at is None or at.joints is None:
-            continue
         m = arm_model(PSM_URDF, arm, T, JAW_PIVOT_LINK)
-        same = len(trace_time) == len(time) and np.allclose(trace_time, time)
-        q = at.joints if same else resample(trace_time, at.joints, time)
-        jaw = None if at.jaw is None else (at.jaw if same else resample(trace_time, at.jaw, time)[:, 0])
+        if at is None or at.joints is None:  # the twin parks an arm the trace does not drive at q = 0
+            q, jaw = np.zeros((len(time), 6)), None
+        else:
+            q = at.joints if same else resample(trace_time, at.joints, time)
+            jaw = None if at.jaw is None else (at.jaw if same else resample(trace_time, at.jaw, time)[:, 0])
         models.append(m)
         joints[arm] = arm_joint_track(m.actuated, q, jaw)
         names[arm] = m.actuated
@@ -121,7 +122,8 @@ def run(args: argparse.Namespace) -> int:
     stage(f"reading {args.recording}")
     trace = read_recording(args.recording)
     scene = scene_for_recording(args.recording, args.scene)
-    identified = read_result(args.result, args.recording) if args.result else None
+    arms = tuple(dict.fromkeys(list(scene.board_from_rcm) + list(trace.arms)))
+    identified = read_result(args.result, args.recording, arms) if args.result else None
     stage("replaying in the twin")
     rep = replay(trace, scene)
     inp = build_input(args.recording, trace, scene, rep, identified, args.fps,

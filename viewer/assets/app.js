@@ -168,7 +168,7 @@
       const el = $("label-" + arm);
       if (!el) continue;
       el.querySelector(".act").textContent = labels[arm];
-      el.querySelector(".act").style.background = tl.colors[labels[arm]] || "transparent";
+      el.querySelector(".act").style.background = tl.colors[labels[arm]] || "#999";
       const tr = el.querySelector(".true");
       if (tr) tr.textContent = mainKind === "identified" && hasKind("true") ? "true: " + labelAt("true", arm, t) : "";
     }
