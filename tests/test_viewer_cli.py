@@ -147,3 +147,25 @@ def test_real_dvrk_recording_with_one_arm_and_no_labels(tmp_path):
     assert model["timeline"]["bands"] == []  # no labels, no result
     assert model["animation"]["fps"] == 30.0
     assert model["animation"]["t1"] - model["animation"]["t0"] == pytest.approx(34, abs=1.5)
+
+
+def test_live_flag_serves_then_ends_the_server(made, capsys):
+    import os
+    import re
+    import time
+
+    assert main(["view", str(made / "run.bag"), "--out", str(made / "live.html"), "--live", "--live-seconds", "1"]) == 0
+    out = capsys.readouterr().out
+    m = re.search(r"live: http://127\.0\.0\.1:\d+/static/ .*meshcat-server pid (\d+)", out)
+    assert m and "live: server stopped" in out, out
+    pid = int(m.group(1))
+    deadline = time.monotonic() + 5
+    while time.monotonic() < deadline:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.05)
+    else:
+        pytest.fail(f"meshcat-server {pid} still runs after --live ended")
+    assert (made / "live.html").exists()
