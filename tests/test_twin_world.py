@@ -8,7 +8,7 @@ import pytest
 
 from ringseg.errors import MissingArmError, ParameterError
 from ringseg.model import ObjectPoses
-from twin.kinematics import JOINT_LIMITS, fk
+from twin.kinematics import JOINT_LIMITS, fk, tip_from_pivot
 from twin.scene import default_scene
 from twin.world import World
 
@@ -33,8 +33,11 @@ def test_limits_counted_and_clamped_for_drawing(scene):
     with World(scene) as w:
         q = np.array([0.0, 1.2, 0.3, 0.0, 0.0, 0.0])  # pitch and insertion beyond their limits
         assert w.set_arm("PSM1", q, -0.5) == 2
-        clamped = np.array([0.0, 0.925, 0.24, 0.0, 0.0, 0.0])
-        assert np.abs(w.jaw_pivot_pose("PSM1") - scene.board_from_rcm["PSM1"] @ fk(clamped)).max() < 1e-6
+        # poses follow the recorded joints exactly; only the drawing is clamped
+        assert np.abs(w.jaw_pivot_pose("PSM1") - scene.board_from_rcm["PSM1"] @ fk(q)).max() < 1e-6
+        assert np.array_equal(w.drawn_joints("PSM1"), [0.0, 0.925, 0.24, 0.0, 0.0, 0.0])
+        w.render()  # drawn clamped, then put back
+        assert np.abs(w.tip_pose("PSM1") - scene.board_from_rcm["PSM1"] @ tip_from_pivot(fk(q))).max() < 1e-6
         r = w.robot("PSM1")
         assert pb.getJointState(r.body, r.joints["jaw_1"], physicsClientId=w.client)[0] == 0.0
         with pytest.raises(MissingArmError, match="PSM3"):

@@ -103,10 +103,11 @@ def count_violations(q: np.ndarray) -> int:
     return int(np.count_nonzero((q < JOINT_LIMITS[:, 0]) | (q > JOINT_LIMITS[:, 1])))
 
 
-def joint_targets(robot: LoadedRobot, q: np.ndarray, jaw: float | None) -> tuple[list[int], list[list[float]]]:
-    """Joint indices and values to draw ``q`` (clamped to the limits) and jaw angle ``jaw`` (clamped
-    to [0, max]; None or NaN draws it closed), mimics included."""
-    qc = np.clip(q, JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1])
+def joint_targets(robot: LoadedRobot, q: np.ndarray, jaw: float | None,
+                  clamp: bool = False) -> tuple[list[int], list[list[float]]]:
+    """Joint indices and values for ``q`` (clamped to the limits if ``clamp``) and jaw angle ``jaw``
+    (always clamped to [0, max]; None or NaN draws it closed), mimics included."""
+    qc = np.clip(q, JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1]) if clamp else q
     values = dict(zip(JOINT_NAMES, qc.tolist()))
     theta = 0.0 if jaw is None or not np.isfinite(jaw) else float(np.clip(jaw, 0.0, JAW_LIMITS[1]))
     values[JAW_JOINTS[0]] = theta / 2
@@ -116,14 +117,32 @@ def joint_targets(robot: LoadedRobot, q: np.ndarray, jaw: float | None) -> tuple
     return idx, [[v] for v in values.values()]
 
 
-def set_joints(robot: LoadedRobot, q: np.ndarray, jaw: float | None) -> int:
-    """Draw ``robot`` at joints ``q`` (6,) and ``jaw``; returns the number of joints outside the limits."""
+def set_joints(robot: LoadedRobot, q: np.ndarray, jaw: float | None, clamp: bool = False) -> int:
+    """Put ``robot`` at joints ``q`` (6,) and ``jaw`` (PyBullet does not enforce limits, so unclamped
+    values give the exact FK; ``clamp`` for drawing); returns the number of joints outside the limits."""
     q = np.asarray(q, dtype=float)
     if q.shape != (6,) or not np.all(np.isfinite(q)):
         raise ParameterError(f"{robot.name} joints", f"expected 6 finite joint values, got {q!r}")
-    idx, vals = joint_targets(robot, q, jaw)
+    idx, vals = joint_targets(robot, q, jaw, clamp)
     pb.resetJointStatesMultiDof(robot.body, idx, vals, physicsClientId=robot.client)
     return count_violations(q)
+
+
+def joint_table(robot: LoadedRobot, Q: np.ndarray, jaws: np.ndarray | None) -> tuple[list[int], np.ndarray]:
+    """Vectorised :func:`joint_targets` (unclamped) for (n, 6) joints and (n,) jaws: indices and (n, k) values."""
+    Q = np.asarray(Q, dtype=float)
+    theta = np.zeros(len(Q)) if jaws is None else np.clip(np.nan_to_num(jaws, nan=0.0), 0.0, JAW_LIMITS[1])
+    cols = {n: Q[:, j] for j, n in enumerate(JOINT_NAMES)}
+    cols[JAW_JOINTS[0]] = theta / 2
+    for joint, source, mult in robot.mimics:
+        cols[joint] = mult * cols[source]
+    return [robot.joints[n] for n in cols], np.column_stack(list(cols.values()))
+
+
+def link_pos_quat(robot: LoadedRobot, link: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """Position (3,) and quaternion (x, y, z, w) of URDF link frame ``link`` in the world frame."""
+    s = pb.getLinkState(robot.body, link, computeForwardKinematics=True, physicsClientId=robot.client)
+    return s[4], s[5]
 
 
 def link_pose(robot: LoadedRobot, link: int) -> np.ndarray:

@@ -9,6 +9,7 @@ centre stays within the hole's clearance of the peg axis until it is above the p
 
 from __future__ import annotations
 
+import math
 import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -105,10 +106,16 @@ class World:
                               linearDamping=0.1, angularDamping=0.1, physicsClientId=c)
             self.rings[color] = _Ring(body=body, status=f"peg:{where}" if isinstance(where, str) else "base")
             self.names[body] = f"ring:{color}"
+        self._q: dict[str, np.ndarray] = {a: np.zeros(6) for a in self.robots}
+        self._violating: dict[str, bool] = {a: False for a in self.robots}
+        self._pivot: dict[str, tuple | None] = {a: None for a in self.robots}
+        self._ring_cache: dict[int, tuple] = {}
         self._jaw: dict[str, float | None] = {a: None for a in self.robots}
         self._prev_jaw: dict[str, float | None] = {a: None for a in self.robots}
         self._pending = 0.0
         self.time = 0.0
+        #: incremented whenever a ring may have moved or changed status
+        self.ring_version = 0
 
     def close(self) -> None:
         """Disconnect from PyBullet and remove the generated files."""
@@ -134,11 +141,33 @@ class World:
 
     def set_arm(self, arm: str, q: np.ndarray, jaw: float | None) -> int:
         """Put ``arm`` at joints ``q`` (6,) (rad, insertion m) with total jaw angle ``jaw`` (rad; None when
-        unknown: drawn closed, never grasps or releases). Values are clamped to the limits for drawing
-        only; returns how many joints were outside them. The ring rules act at the next :meth:`step`."""
-        n = rb.set_joints(self.robot(arm), q, jaw)
-        self._jaw[arm] = None if jaw is None or not np.isfinite(jaw) else float(jaw)
+        unknown: drawn closed, never grasps or releases). Poses follow ``q`` exactly; joints outside the
+        limits are clamped only for drawing (in :meth:`render`); returns how many were outside them.
+        The ring rules act at the next :meth:`step`."""
+        r = self.robot(arm)
+        n = rb.set_joints(r, q, jaw)
+        self._arm_was_set(arm, np.array(q, dtype=float), jaw, n)
         return n
+
+    def _arm_was_set(self, arm: str, q: np.ndarray, jaw: float | None, n_violations: int) -> None:
+        self._q[arm] = q
+        self._jaw[arm] = None if jaw is None or not math.isfinite(jaw) else float(jaw)
+        self._violating[arm] = n_violations > 0
+        self._pivot[arm] = None
+
+    def set_arm_prepared(self, arm: str, q: np.ndarray, jaw: float | None, indices: list[int],
+                         values: list[list[float]], n_violations: int) -> None:
+        """:meth:`set_arm` with the PyBullet joint values already made by :func:`twin.robot.joint_table`
+        (the replay's fast path; ``values`` as ``resetJointStatesMultiDof`` takes them)."""
+        pb.resetJointStatesMultiDof(self.robots[arm].body, indices, values, physicsClientId=self.client)
+        self._arm_was_set(arm, q, jaw, n_violations)
+
+    def drawn_joints(self, arm: str) -> np.ndarray:
+        """(6,) the joints as drawn: the last ``q`` given, clamped to the limits."""
+        from twin.kinematics import JOINT_LIMITS
+
+        self.robot(arm)
+        return np.clip(self._q[arm], JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1])
 
     def jaw(self, arm: str) -> float | None:
         """The last jaw angle given to ``arm`` (rad), or None."""
@@ -147,8 +176,19 @@ class World:
 
     def jaw_pivot_pose(self, arm: str) -> np.ndarray:
         """(4, 4) jaw-pivot pose (what ``measured_cp`` reports) in the board frame, read from PyBullet."""
-        r = self.robot(arm)
-        return rb.link_pose(r, r.jaw_pivot)
+        pos, quat = self.jaw_pivot_raw(arm)
+        T = np.eye(4)
+        T[:3, :3] = np.reshape(pb.getMatrixFromQuaternion(quat, physicsClientId=self.client), (3, 3))
+        T[:3, 3] = pos
+        return T
+
+    def jaw_pivot_raw(self, arm: str) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """The jaw-pivot position (3,) and quaternion (x, y, z, w) in the board frame, from PyBullet."""
+        raw = self._pivot.get(arm)
+        if raw is None:
+            r = self.robot(arm)
+            raw = self._pivot[arm] = rb.link_pos_quat(r, r.jaw_pivot)
+        return raw
 
     def tip_pose(self, arm: str) -> np.ndarray:
         """(4, 4) pose of the tool tip link (10.2 mm beyond the jaw pivot) in the board frame."""
@@ -164,6 +204,8 @@ class World:
         return T
 
     def _put_ring(self, ring: _Ring, T: np.ndarray) -> None:
+        self._ring_cache.pop(ring.body, None)
+        self.ring_version += 1
         pb.resetBasePositionAndOrientation(ring.body, list(T[:3, 3]), list(quat_from_matrix(T[:3, :3])),
                                            physicsClientId=self.client)
         pb.resetBaseVelocity(ring.body, [0, 0, 0], [0, 0, 0], physicsClientId=self.client)
@@ -177,7 +219,6 @@ class World:
         if not np.isfinite(dt) or dt < 0:
             raise ParameterError("dt", f"expected a time step >= 0 s, got {dt!r}")
         self.time += dt
-        pivots = {a: self.jaw_pivot_pose(a) for a in self.robots}
         for arm, jaw in self._jaw.items():
             prev = self._prev_jaw[arm]
             if jaw is None:
@@ -187,15 +228,17 @@ class World:
                     if ring.holder == arm:
                         self._release(ring)
             elif prev is None or prev >= JAW_CLOSED_RAD:
-                self._try_grasp(arm, pivots[arm])
+                self._try_grasp(arm, self.jaw_pivot_pose(arm))
         self._prev_jaw = dict(self._jaw)
         for ring in self.rings.values():
             if ring.holder is not None:
-                self._follow(ring, pivots[ring.holder])
+                self._follow(ring, self.jaw_pivot_pose(ring.holder))
         if any(r.status == "falling" for r in self.rings.values()):
             self._pending += dt
             while self._pending >= PHYSICS_DT and any(r.status == "falling" for r in self.rings.values()):
                 pb.stepSimulation(physicsClientId=self.client)
+                self._ring_cache.clear()
+                self.ring_version += 1
                 self._pending -= PHYSICS_DT
                 self._check_rest()
         if not any(r.status == "falling" for r in self.rings.values()):
@@ -213,12 +256,14 @@ class World:
             best.threaded = best.status[4:] if best.status.startswith("peg:") else None
         best.holder = arm
         best.status = f"held:{arm}"
+        self.ring_version += 1
         best.offset = np.linalg.inv(pivot) @ self._ring_pose(best)
         self._collide(best, False)
 
     def _release(self, ring: _Ring) -> None:
         ring.holder, ring.offset, ring.threaded = None, None, None
         ring.status, ring.calm, ring.fall_time = "falling", 0, 0.0
+        self.ring_version += 1
         pb.resetBaseVelocity(ring.body, [0, 0, 0], [0, 0, 0], physicsClientId=self.client)
         self._collide(ring, True)
 
@@ -247,6 +292,7 @@ class World:
             ring.calm = ring.calm + 1 if np.linalg.norm(v) < REST_SPEED and np.linalg.norm(w) < REST_SPIN else 0
             if ring.calm >= REST_STEPS or ring.fall_time >= MAX_FALL_S:
                 ring.status = self._resting_status(self._ring_pose(ring)[:3, 3])
+                self.ring_version += 1
 
     def _resting_status(self, centre: np.ndarray) -> str:
         """``peg:<id>`` when a peg passes through the ring's hole, else ``base``."""
@@ -261,6 +307,17 @@ class World:
         """Ring colour -> ((4, 4) pose in the board frame, status ``peg:<id>`` | ``held:<arm>`` |
         ``falling`` | ``base``)."""
         return {c: (self._ring_pose(r), r.status) for c, r in self.rings.items()}
+
+    def ring_arrays(self) -> dict[str, tuple[tuple[float, ...], tuple[float, ...], str]]:
+        """Ring colour -> (centre (3,), quaternion (x, y, z, w), status): :meth:`ring_states` without
+        building matrices (fast, for replay)."""
+        out = {}
+        for c, r in self.rings.items():
+            raw = self._ring_cache.get(r.body)
+            if raw is None:
+                raw = self._ring_cache[r.body] = pb.getBasePositionAndOrientation(r.body, physicsClientId=self.client)
+            out[c] = (raw[0], raw[1], r.status)
+        return out
 
     def object_poses(self) -> ObjectPoses:
         """The ground truth of Table I: ring centres, peg tips, base centre (board frame, m)."""
@@ -277,7 +334,14 @@ class World:
         :class:`twin.camera.DepthNoise` (None: exact depth), seeded by ``seed``."""
         from twin import camera
 
-        rgb, depth, seg = camera.render_arrays(self.client, self.scene.camera, self.scene.board_from_camera)
+        clamped = [a for a, bad in self._violating.items() if bad]
+        for a in clamped:
+            rb.set_joints(self.robots[a], self._q[a], self._jaw[a], clamp=True)
+        try:
+            rgb, depth, seg = camera.render_arrays(self.client, self.scene.camera, self.scene.board_from_camera)
+        finally:
+            for a in clamped:
+                rb.set_joints(self.robots[a], self._q[a], self._jaw[a])
         if noise is not None:
             depth = noise.apply(depth, np.random.default_rng(seed))
         frame = RGBDFrame(time=self.time, rgb=rgb, depth_m=depth, intrinsics=self.scene.camera,
