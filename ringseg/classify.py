@@ -32,7 +32,7 @@ from ringseg.model import SHORT_ACTIONS
 def split_short(durations: np.ndarray, method: str | float = "otsu", still: np.ndarray | None = None) -> np.ndarray:
     """(N,) Booleans: which segments are short, decided without labels.
 
-    ``"otsu"``: the threshold on log-duration that maximises the between-group variance (two
+    ``durations`` may be any positive size measure (s, or m of travel). ``"otsu"``: the threshold on its log that maximises the between-group variance (two
     groups, as the paper's gripper/extract vs move actions); a number: a fixed threshold in s;
     ``"none"``: no segment is short. NaN durations count as long. ``still``: (N,) segments in which
     no arm moves (f3 all False); they are short too (a move moves something), except with "none".

@@ -21,7 +21,6 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.polynomial import polynomial as P
 
 from ringseg.errors import ParameterError
 from ringseg.fluents import atom_kind
@@ -63,6 +62,8 @@ class SegmentFeatures:
         f3: (N, 16) Booleans.
         duration: (N,) seconds (NaN when unknown).
         acting: (N, 2) Booleans, whether arm slot 1 / slot 2 of the signature moves (not reordered).
+        extent: (N,) m, the largest range of one position coordinate of either arm over the segment
+            (how far the tool travels), NaN when unknown.
     """
 
     f1: np.ndarray
@@ -70,6 +71,11 @@ class SegmentFeatures:
     f3: np.ndarray
     duration: np.ndarray
     acting: np.ndarray
+    extent: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.extent is None:
+            object.__setattr__(self, "extent", np.full(len(self.f1), np.nan))
 
     def __len__(self) -> int:
         return len(self.f1)
@@ -85,22 +91,30 @@ class SegmentFeatures:
         if not parts:
             raise ParameterError("features", "no segments to stack")
         return SegmentFeatures(*(np.concatenate([getattr(p, k) for p in parts])
-                                 for k in ("f1", "f2", "f3", "duration", "acting")))
+                                 for k in ("f1", "f2", "f3", "duration", "acting", "extent")))
 
 
 def polynomial_coefficients(t: np.ndarray, y: np.ndarray, degree: int = 5) -> np.ndarray:
     """Least-squares polynomials of ``y`` (m, k) against ``t - t[0]`` (s): (k, degree + 1), highest first.
 
-    With fewer than ``degree + 1`` samples the degree is lowered and the missing leading
-    coefficients are 0.
+    Solved on time scaled to [0, 1] (normal equations of a 6-column Vandermonde matrix, well
+    conditioned there), then rescaled to seconds. With fewer than ``degree + 1`` samples the degree
+    is lowered and the missing leading coefficients are 0.
     """
     t = np.asarray(t, dtype=float) - float(t[0])
     y = np.asarray(y, dtype=float)
     if len(t) == 0:
         raise ParameterError("segment", "a segment with no samples")
     deg = min(degree, len(t) - 1)
-    coef = P.polyfit(t, y, deg) if deg > 0 else y[:1].copy()  # (deg+1, k), lowest first
     out = np.zeros((y.shape[1], degree + 1))
+    span = float(t[-1]) if len(t) > 1 else 1.0
+    if deg == 0 or span <= 0:
+        out[:, degree] = y[0]
+        return out
+    tau = t / span
+    V = tau[:, None] ** np.arange(deg + 1)[None, :]  # (m, deg+1), lowest first
+    coef = np.linalg.solve(V.T @ V, V.T @ y)        # (deg+1, k)
+    coef /= (span ** np.arange(deg + 1))[:, None]     # back to seconds
     out[:, degree - deg:] = coef[::-1].T
     return out
 
@@ -155,7 +169,7 @@ def f2_from_atoms(atoms: Iterable[tuple] | None) -> np.ndarray:
 
 def segment_features(time: np.ndarray, filtered: np.ndarray, bounds: Sequence[tuple[float, float]],
                      fluents: Sequence[Iterable[tuple] | None], active: np.ndarray | None = None,
-                     params: FeatureParams | None = None) -> SegmentFeatures:
+                     params: FeatureParams | None = None, raw: np.ndarray | None = None) -> SegmentFeatures:
     """Features of the segments ``bounds`` (seconds) of one trace.
 
     Args:
@@ -164,25 +178,36 @@ def segment_features(time: np.ndarray, filtered: np.ndarray, bounds: Sequence[tu
         bounds: [(start, end)] of each segment.
         fluents: one fluent set (or None) per segment, holding at its start.
         active: (16,) non-idle features, or None for all.
+        raw: (n, 16) the signature in its own units (m), for ``extent``; None leaves it NaN.
     """
     params = params or FeatureParams()
     params.check()
     if len(fluents) != len(bounds):
         raise ParameterError("fluents", f"expected one fluent set per segment ({len(bounds)}), got {len(fluents)}")
     time = np.asarray(time, dtype=float)
+    n = len(time)
+    b = np.asarray(bounds, dtype=float).reshape(-1, 2)
+    i0 = np.minimum(np.searchsorted(time, b[:, 0], side="left"), n - 1)
+    i1 = np.maximum(np.searchsorted(time, b[:, 1], side="right"), i0 + 1)
     trace_range = filtered.max(axis=0) - filtered.min(axis=0)
-    f1, f2, f3, dur, acting = [], [], [], [], []
-    for (a, b), fl in zip(bounds, fluents):
-        i0 = int(np.searchsorted(time, a, side="left"))
-        i1 = int(np.searchsorted(time, b, side="right"))
-        i0, i1 = min(i0, len(time) - 1), max(i1, i0 + 1)
-        seg_t, seg_v = time[i0:i1], filtered[i0:i1]
-        changed = changed_features(seg_v[0], seg_v[-1], trace_range, params.f3_tolerance, active)
-        moving = changed.reshape(2, ARM_WIDTH).any(axis=1)
-        f1.append(arrange_f1(polynomial_coefficients(seg_t, seg_v, params.degree), moving))
-        f3.append(arrange_f3(changed, moving))
-        f2.append(f2_from_atoms(fl))
-        dur.append(b - a)
-        acting.append(moving)
-    return SegmentFeatures(np.asarray(f1), np.asarray(f2), np.asarray(f3), np.asarray(dur, dtype=float),
-                           np.asarray(acting))
+    start, end = filtered[i0], filtered[i1 - 1]
+    changed = np.abs(end - start) > params.f3_tolerance * trace_range
+    if active is not None:
+        changed &= np.asarray(active, dtype=bool)[None, :]
+    moving = changed.reshape(-1, 2, ARM_WIDTH).any(axis=2)
+    f1 = np.empty((len(b), N_FEATURES * (params.degree + 1)))
+    f3 = np.empty((len(b), N_FEATURES), dtype=bool)
+    for k in range(len(b)):
+        coef = polynomial_coefficients(time[i0[k]:i1[k]], filtered[i0[k]:i1[k]], params.degree)
+        f1[k] = arrange_f1(coef, moving[k])
+        f3[k] = arrange_f3(changed[k], moving[k])
+    f2 = np.array([f2_from_atoms(fl) for fl in fluents]).reshape(len(b), 2 * len(F2_KINDS))
+    extent = np.full(len(b), np.nan)
+    if raw is not None and len(b):
+        pos = np.asarray(raw, dtype=float)[:, [0, 1, 2, 8, 9, 10]]
+        ok = np.isfinite(pos).all(axis=0)
+        if ok.any():
+            pos = pos[:, ok]
+            ext = [np.ptp(pos[i0[k]:i1[k]], axis=0).max() for k in range(len(b))]
+            extent = np.asarray(ext, dtype=float)
+    return SegmentFeatures(f1, f2, f3, b[:, 1] - b[:, 0], moving, extent)

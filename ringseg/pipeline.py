@@ -42,7 +42,10 @@ class IdentifyParams:
         mode: ``"prototype"`` or ``"unsupervised"``.
         segmentation: Algorithm 1's parameters.
         features: f1/f3 parameters.
-        split: short/long split (``"otsu"`` on durations, a threshold in s, or ``"none"``).
+        split: the label-free short/long split: ``"extent"`` (default: two groups by Otsu's rule on
+            the log of how far the tool travels, :attr:`SegmentFeatures.extent`; durations where
+            positions are unknown), ``"otsu"`` (the same on durations), a duration threshold in s,
+            or ``"none"``. Segments in which no arm moves are short in every case but ``"none"``.
         reference: index of the reference execution (prototype mode's seeds).
         n_clusters_long, n_clusters_short: unsupervised mode's clusters (ring transfer: 3 + 3).
         linkage: unsupervised mode's linkage.
@@ -53,7 +56,7 @@ class IdentifyParams:
     mode: str = "prototype"
     segmentation: SegmentationParams = field(default_factory=SegmentationParams)
     features: FeatureParams = field(default_factory=FeatureParams)
-    split: str | float = "otsu"
+    split: str | float = "extent"
     reference: int = 0
     n_clusters_long: int = 3
     n_clusters_short: int = 3
@@ -74,7 +77,10 @@ class IdentifyParams:
 
 @dataclass
 class TraceSegments:
-    """One trace's segmentation and segment features."""
+    """One trace's segmentation and segment features.
+
+    ``seconds``: segmentation + features, excluding the fluent source (rendering, perception);
+    ``fluent_seconds``: the time spent in the fluent source."""
 
     name: str
     segmentation: Segmentation | None
@@ -84,6 +90,7 @@ class TraceSegments:
     arms: tuple[str, str]
     seconds: float
     truth: tuple | None = None
+    fluent_seconds: float = 0.0
 
 
 @dataclass
@@ -122,14 +129,25 @@ class Identification:
 def segment_trace(trace: Trace, fluents_at: FluentSource | None, params: IdentifyParams,
                   name: str | None = None) -> TraceSegments:
     """Algorithm 1 + segment features on one trace."""
+    spent = [0.0]
+
+    def timed(t: float):
+        t1 = _time.perf_counter()
+        try:
+            return fluents_at(t)  # type: ignore[misc]
+        finally:
+            spent[0] += _time.perf_counter() - t1
+
     t0 = _time.perf_counter()
     sig = trace.signature(allow_missing=True)
-    seg = segment_signature(sig, fluents_at, params.segmentation)
+    seg = segment_signature(sig, timed if fluents_at is not None else None, params.segmentation)
     bounds = seg.bounds()
-    feats = segment_features(seg.time, seg.filtered, bounds, seg.fluents, seg.active, params.features)
+    feats = segment_features(seg.time, seg.filtered, bounds, seg.fluents, seg.active, params.features,
+                             raw=sig.values)
     truth = tuple((s.start, s.end, s.action) for s in trace.segments) if trace.segments else None
+    total = _time.perf_counter() - t0
     return TraceSegments(name or trace.source.path, seg, bounds, seg.fluents, feats, sig.arms,
-                         _time.perf_counter() - t0, truth)
+                         total - spent[0], truth, spent[0])
 
 
 def overlap_labels(bounds: Sequence[tuple[float, float]], truth: Sequence[tuple] | None) -> list[str | None]:
@@ -192,10 +210,20 @@ def identify_segments(traces: list[TraceSegments], params: IdentifyParams) -> Id
     return _classify_all(params, traces, feats, truth, execution, t0)
 
 
+def split_segments(feats: SegmentFeatures, split: str | float) -> np.ndarray:
+    """The label-free short/long split (see :class:`IdentifyParams`)."""
+    still = ~feats.acting.any(axis=1)
+    if split == "extent":
+        if np.isfinite(feats.extent).all():
+            return split_short(feats.extent, "otsu", still=still)
+        split = "otsu"  # no positions (the authors' segments): estimated durations
+    return split_short(feats.duration, split, still=still)
+
+
 def _classify_all(params: IdentifyParams, traces: list, feats: SegmentFeatures, truth: list,
                   execution: list[int], t0: float) -> Identification:
     dist = compute_distances(feats)
-    short = split_short(feats.duration, params.split, still=~feats.acting.any(axis=1))
+    short = split_segments(feats, params.split)
     classes = class_list(truth)
     ours = classify(feats, dist, short, params, "f1f2f3", truth, execution, classes)
     base = classify(feats, dist, short, params, "f1", truth, execution, classes)

@@ -7,7 +7,7 @@ Steps, each with its parameter in :class:`SegmentationParams`:
 3. zero-phase Butterworth low-pass (``butter(order, cutoff_hz, output="sos")`` + ``sosfiltfilt``);
 4. second derivative by a Savitzky-Golay filter over ``savgol_window`` samples;
 5. per feature, peaks of |second derivative| (``find_peaks(height=alpha * max|d2|)``), the first and
-   last ``window // 2`` samples masked (``mode="interp"`` makes them one polynomial);
+   last ``window // 2`` samples masked (the filter has no full window there);
 6. the union over the features, then Algorithm 1's loop: a candidate less than ``min_spacing_s``
    after the previous *candidate* (or after the trace's start) is dropped, then a changepoint whose
    fluent set equals the previous one's is dropped.
@@ -21,9 +21,11 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
+from functools import lru_cache
 
 import numpy as np
-from scipy.signal import butter, find_peaks, savgol_filter, sosfiltfilt
+from scipy.ndimage import convolve1d
+from scipy.signal import butter, find_peaks, peak_widths, savgol_coeffs, sosfiltfilt
 
 from ringseg.errors import ParameterError
 from ringseg.model import Signature
@@ -54,6 +56,11 @@ class SegmentationParams:
         spacing: ``"kept"`` (default): a candidate is compared with the last *kept* changepoint;
             ``"candidate"``: with the previous candidate, kept or not, exactly as Algorithm 1's loop
             is written (a chain of peaks less than 1 s apart then keeps only its first).
+        placement: ``"peak"`` (default, the paper): a changepoint is the sample of the peak's maximum;
+            ``"onset"``: the left point where |d2| crosses ``onset_height`` of the peak's height
+            (``scipy.signal.peak_widths``), i.e. where the acceleration starts rather than where it
+            is largest (a smooth motion's |d2| is largest about a fifth of the way into it).
+        onset_height: see ``placement`` (fraction of the peak's prominence, 0 < h < 1).
         min_range_position_m, min_range_quaternion, min_range_jaw_rad: a feature whose low-passed
             range over the trace is below this is idle (sensor noise only) and gives no peaks
             (paper: none). Dividing a near-constant feature by its max |value| would otherwise blow
@@ -69,6 +76,8 @@ class SegmentationParams:
     end_margin_s: float | None = None
     floor_fraction: float = 0.0
     spacing: str = "kept"
+    placement: str = "peak"
+    onset_height: float = 0.5
     min_range_position_m: float = 0.002
     min_range_quaternion: float = 0.01
     min_range_jaw_rad: float = 0.02
@@ -90,6 +99,10 @@ class SegmentationParams:
             raise ParameterError("min_spacing_s", f"expected >= 0, got {self.min_spacing_s}")
         if not 0.0 <= self.floor_fraction < 1.0:
             raise ParameterError("floor_fraction", f"expected 0 <= f < 1, got {self.floor_fraction}")
+        if self.placement not in ("peak", "onset"):
+            raise ParameterError("placement", f"expected 'peak' or 'onset', got {self.placement!r}")
+        if not 0.0 < self.onset_height < 1.0:
+            raise ParameterError("onset_height", f"expected 0 < h < 1, got {self.onset_height}")
         if self.spacing not in ("kept", "candidate"):
             raise ParameterError("spacing", f"expected 'kept' or 'candidate', got {self.spacing!r}")
         for name in ("min_range_position_m", "min_range_quaternion", "min_range_jaw_rad"):
@@ -165,7 +178,7 @@ def preprocess(time: np.ndarray, values: np.ndarray, params: SegmentationParams)
     if params.cutoff_hz >= fs / 2:
         raise ParameterError("cutoff_hz", f"{params.cutoff_hz} Hz is not below the Nyquist frequency "
                              f"{fs / 2:.2f} Hz of this trace")
-    sos = butter(params.filter_order, params.cutoff_hz, btype="low", fs=fs, output="sos")
+    sos = _butter(params.filter_order, params.cutoff_hz, round(fs, 6))
     padlen = 3 * (2 * len(sos) + 1)
     if n <= max(padlen, params.savgol_window):
         raise ParameterError("signature", f"the trace has {n} samples; segmentation needs more than "
@@ -187,9 +200,24 @@ def active_features(filtered: np.ndarray, values: np.ndarray, params: Segmentati
 
 
 def second_derivative(time: np.ndarray, filtered: np.ndarray, params: SegmentationParams) -> np.ndarray:
-    """Savitzky-Golay second derivative along time: (n, k) -> (n, k), per s^2."""
-    return savgol_filter(filtered, params.savgol_window, params.savgol_polyorder, deriv=2,
-                         delta=1.0 / _rate(time), axis=0, mode="interp")
+    """Savitzky-Golay second derivative along time: (n, k) -> (n, k), per s^2.
+
+    The filter's convolution kernel (``savgol_coeffs``) applied along axis 0; the first and last
+    ``window // 2`` samples use the nearest value beyond the edge (they are masked for detection,
+    so ``savgol_filter``'s edge fits are not needed).
+    """
+    kernel = _savgol_kernel(params.savgol_window, params.savgol_polyorder, round(1.0 / _rate(time), 9))
+    return convolve1d(np.asarray(filtered, dtype=float), kernel, axis=0, mode="nearest")
+
+
+@lru_cache(maxsize=32)
+def _butter(order: int, cutoff_hz: float, fs: float) -> np.ndarray:
+    return butter(order, cutoff_hz, btype="low", fs=fs, output="sos")
+
+
+@lru_cache(maxsize=32)
+def _savgol_kernel(window: int, polyorder: int, dt: float) -> np.ndarray:
+    return savgol_coeffs(window, polyorder, deriv=2, delta=dt, use="conv")
 
 
 def detect_candidates(d2: np.ndarray, params: SegmentationParams,
@@ -213,6 +241,9 @@ def detect_candidates(d2: np.ndarray, params: SegmentationParams,
         if peak_max[j] <= 0:
             continue
         idx, _ = find_peaks(inner[:, j], height=max(params.alpha * peak_max[j], floor))
+        if params.placement == "onset" and len(idx):
+            left = peak_widths(inner[:, j], idx, rel_height=params.onset_height)[2]
+            idx = np.ceil(left).astype(int)
         found.append(idx + edge)
     return np.unique(np.concatenate(found)) if found else np.zeros(0, dtype=int)
 

@@ -137,8 +137,106 @@ def fluent_source(trace: Trace, path: Path, frames: str) -> Callable | None:
     return _recorded_source(trace, path)
 
 
+class TwinReplay:
+    """A fluent source that replays a trace in the twin and reads fluents at the requested times.
+
+    The world is advanced sample by sample up to each requested time (requests in increasing order
+    cost one pass over the trace; an earlier request restarts the replay). At time t the arms are
+    placed at the trace's joints and jaws; the objects come from the twin's true poses (``render``
+    False: ``--frames truth``) or from perception of a rendered RGB-D frame (``--frames twin``).
+
+    Attributes:
+        frames: how many frames were rendered (or truth poses read).
+        seconds_render, seconds_perceive, seconds_replay: time spent in each part.
+    """
+
+    def __init__(self, trace: Trace, scene, render: bool, noise: bool = True, seed: int = 0, where: str = "trace"):
+        self.trace, self.scene, self.render, self.noise, self.seed, self.where = trace, scene, render, noise, seed, where
+        missing = [a for a in scene.arms if a not in trace.arms] if hasattr(scene, "arms") else []
+        for name, arm in trace.arms.items():
+            if arm.joints is None:
+                raise InputFileError(where, f"--frames twin/truth replays joints; arm {name} has none")
+        if missing:
+            raise InputFileError(where, f"the scene has arm(s) {', '.join(missing)} that the recording lacks")
+        self.world = None
+        self.k = 0
+        self.frames = 0
+        self.seconds_render = self.seconds_perceive = self.seconds_replay = 0.0
+
+    def _restart(self) -> None:
+        from twin.world import World
+
+        if self.world is not None:
+            self.world.close()
+        self.world = World(self.scene)
+        self.k = 0
+
+    def _advance_to(self, t: float) -> None:
+        import numpy as np
+
+        time = self.trace.time
+        if self.world is None or (self.k > 0 and t < time[self.k - 1] - 1e-9):
+            self._restart()
+        target = int(np.searchsorted(time, t, side="right"))
+        while self.k < target:
+            dt = 0.0 if self.k == 0 else float(time[self.k] - time[self.k - 1])
+            for name, arm in self.trace.arms.items():
+                jaw = None if arm.jaw is None else float(arm.jaw[self.k])
+                self.world.set_arm(name, arm.joints[self.k], jaw)
+            self.world.step(dt)
+            self.k += 1
+
+    def objects(self, t: float):
+        """ObjectPoses at time t (s): the twin's truth or perception of its rendered frame."""
+        import time as _t
+
+        t0 = _t.perf_counter()
+        self._advance_to(t)
+        self.seconds_replay += _t.perf_counter() - t0
+        self.frames += 1
+        if not self.render:
+            return self.world.object_poses()
+        from ringseg.perception import detect
+        from twin.camera import DepthNoise
+
+        t0 = _t.perf_counter()
+        frame = self.world.render(noise=DepthNoise() if self.noise else None, seed=self.seed + self.frames)
+        t1 = _t.perf_counter()
+        det = detect(frame, ring_radius=self.scene.ring_radius, where=f"{self.where}: frame at {t:.2f} s")
+        self.seconds_render += t1 - t0
+        self.seconds_perceive += _t.perf_counter() - t1
+        return det.poses
+
+    def __call__(self, t: float):
+        from ringseg.fluents import arm_states_at, compute_fluents
+
+        objects = self.objects(t)
+        import time as _t
+
+        t0 = _t.perf_counter()
+        out = compute_fluents(objects, arm_states_at(self.trace, t))
+        self.seconds_perceive += _t.perf_counter() - t0
+        return out
+
+    def close(self) -> None:
+        if self.world is not None:
+            self.world.close()
+            self.world = None
+
+
+def scene_for(path: Path):
+    """The scene beside a recording (``run.scene.json``); SceneError naming it when absent."""
+    from ringseg.errors import SceneError
+    from twin.scene import load_scene, scene_path_for
+
+    sp = scene_path_for(path)
+    if not sp.is_file():
+        raise SceneError(sp, "--frames twin/truth need the scene the recording was made in, beside it")
+    return load_scene(sp)
+
+
 def _twin_source(trace: Trace, path: Path, render: bool) -> Callable:
-    raise RingsegError(path, "the twin frame sources are not available in this build yet; use --frames none")
+    return TwinReplay(trace, scene_for(path), render=render, where=str(path))
 
 
 def _recorded_source(trace: Trace, path: Path) -> Callable:

@@ -22,7 +22,7 @@ def add_identification_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--spacing", choices=("kept", "candidate"), default="kept",
                    help="compare a candidate with the last kept changepoint or with the previous candidate")
     p.add_argument("--split", default=None,
-                   help="short/long split: otsu, none, or a duration in s (default: otsu; none with --frames none)")
+                   help="short/long split: extent, otsu (durations), none, or a duration in s (default: extent; none with --frames none)")
     p.add_argument("--f3-tolerance", type=float, default=0.05, help="f3 change tolerance, fraction of range")
 
 
@@ -40,8 +40,8 @@ def params_from_args(args: argparse.Namespace, n_classes: int | None = None, has
     if has_fluents is None:
         has_fluents = args.frames != "none"
     if args.split is None:
-        split = "otsu" if has_fluents else "none"
-    elif args.split in ("otsu", "none"):
+        split = "extent" if has_fluents else "none"
+    elif args.split in ("extent", "otsu", "none"):
         split = args.split
     else:
         try:
