@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import re
 import shutil
 
 import numpy as np
@@ -42,7 +43,8 @@ def made(tmp_path_factory):
     write_recording(_crop(trace, CROP_S), d / "run.bag")
     shutil.copyfile(d / "full.scene.json", d / "run.scene.json")
     assert main(["identify", str(d / "run.bag"), "--out", str(d / "result.json")]) == 0
-    assert main(["view", str(d / "run.bag"), "--result", str(d / "result.json"), "--out", str(d / "replay.html")]) == 0
+    assert main(["view", str(d / "run.bag"), "--result", str(d / "result.json"), "--out", str(d / "replay.html"),
+                 "--perception", "3"]) == 0
     return d
 
 
@@ -85,6 +87,9 @@ def test_page_from_a_replayed_recording_in_chromium(made):
                 e = d.execute_script("return window.ringseg.project(arguments[0])",
                                      [pos[0] + scene.ring_radius, pos[1], pos[2]])
                 windows[color] = (c, float(np.hypot(e[0] - c[0], e[1] - c[1])))
+        d.find_element("id", "perception").click()  # the overlay: the latest snapshot at or before T_SEEK
+        with_overlay = json.loads(d.find_element("id", "ringseg-state").get_attribute("textContent"))
+        overlay_text = d.find_element("id", "perception-info").text
         errors, requests = browser.console_errors(d), browser.requests_made(d, page.as_uri())
 
     assert errors == []
@@ -100,6 +105,14 @@ def test_page_from_a_replayed_recording_in_chromium(made):
         norm = np.linalg.norm(win, axis=-1) + 1e-9
         mask = ((win @ ref) / (norm * np.linalg.norm(ref)) > 0.97) & (norm > 0.75 * 255 * np.linalg.norm(ref))
         assert mask.sum() >= 20, f"{color} ring: {mask.sum()} pixels of its colour within {h} px of {x:.0f},{y:.0f}"
+    # perception overlay at identified changepoints, detected beside true, errors in mm
+    starts = sorted({s_["start"] for s_ in result["segments"] if 0 < s_["start"] < CROP_S})
+    chosen = [starts[int(i)] for i in np.linspace(0, len(starts) - 1, 3).round().astype(int)]
+    before = [c for c in chosen if c <= T_SEEK]
+    assert s["perception"] is None and with_overlay["perception"] == pytest.approx(max(before))
+    assert "rings (error, mm): red" in overlay_text
+    errs = [float(v) for v in re.findall(r"(\d+\.\d) ?(?:,|$)", overlay_text.replace("\n", ","))]
+    assert errs and max(errs) < 5.0, overlay_text
     # the jaw pivots the page shows, vs the twin's forward kinematics of the recorded joints at that time
     trace = read_recording(made / "run.bag")
     for arm, T in scene.board_from_rcm.items():
@@ -134,8 +147,6 @@ def test_bad_inputs_exit_2_with_one_line_and_write_nothing(made, capsys, tmp_pat
 
 
 def test_real_dvrk_recording_with_one_arm_and_no_labels(tmp_path):
-    import re
-
     from conftest import shared_path
 
     bag = shared_path("dvrk", "pitch_exp_traj_01_test_cropped.bag")
@@ -151,7 +162,6 @@ def test_real_dvrk_recording_with_one_arm_and_no_labels(tmp_path):
 
 def test_live_flag_serves_then_ends_the_server(made, capsys):
     import os
-    import re
     import time
 
     assert main(["view", str(made / "run.bag"), "--out", str(made / "live.html"), "--live", "--live-seconds", "1"]) == 0

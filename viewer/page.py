@@ -25,6 +25,7 @@ import umsgpack
 from ringseg.atomic import write_text
 from ringseg.model import Segment
 from viewer.animation import MAX_FPS, Motion, build_tracks, encode
+from viewer.perception import Snapshot, overlay
 from viewer.scene import (ArmModel, SceneGeometry, arm_spec, board_commands, environment_commands,
                           marker_commands, scene_spec)
 from viewer.timeline import arms_in, build_gallery, build_timeline
@@ -46,6 +47,7 @@ class PageInput:
         truth: true segments, or None without labels.
         subtitle: a second header line (e.g. the result file's name).
         fps: animation frame rate (<= 30).
+        perception: optional perception snapshots (:mod:`viewer.perception`).
     """
 
     title: str
@@ -56,6 +58,7 @@ class PageInput:
     truth: Sequence[Segment] | None = None
     subtitle: str = ""
     fps: float = MAX_FPS
+    perception: Sequence[Snapshot] = ()
 
 
 def _ext_default(obj: Any) -> Any:
@@ -107,6 +110,8 @@ def build_model(inp: PageInput) -> tuple[dict[str, Any], list[dict[str, Any]], b
     for arm in sorted(set(inp.motion.jaw_pivot) - present):
         arms_json.append({"name": arm, "root": "", "joints": [], "actuated": [], "links": [],
                           "pivot_link": "", "base": np.eye(4).ravel().tolist()})
+    overlay_cmds, overlay_info = overlay(inp.perception) if inp.perception else ([], [])
+    commands += overlay_cmds
     model = {
         "title": inp.title,
         "animation": index,
@@ -114,6 +119,7 @@ def build_model(inp: PageInput) -> tuple[dict[str, Any], list[dict[str, Any]], b
         "scene": scene_spec(inp.scene),
         "timeline": build_timeline(arm_names, inp.identified, inp.truth),
         "gallery": build_gallery(inp.identified, inp.truth),
+        "perception": overlay_info,
     }
     return _finite(model), commands, buf
 

@@ -100,10 +100,10 @@ def _translate(p) -> np.ndarray:
     return T
 
 
-def _material(rgb, opacity: float = 1.0, basic: bool = False) -> mg.Material:
+def material(rgb, opacity: float = 1.0, wireframe: bool = False) -> mg.Material:
+    """A Lambert material of RGB (0..1) colour ``rgb``."""
     color = int(round(rgb[0] * 255)) << 16 | int(round(rgb[1] * 255)) << 8 | int(round(rgb[2] * 255))
-    cls = mg.MeshBasicMaterial if basic else mg.MeshLambertMaterial
-    return cls(color=color, opacity=opacity, transparent=opacity < 1.0)
+    return mg.MeshLambertMaterial(color=color, opacity=opacity, transparent=opacity < 1.0, wireframe=wireframe)
 
 
 def _path(*parts: str) -> MPath:
@@ -139,7 +139,7 @@ def environment_commands() -> list[dict[str, Any]]:
 def board_commands(scene: SceneGeometry) -> list[dict[str, Any]]:
     """The base plate, the pegs (standing on z = 0) and one node per ring at ``/meshcat/rings/<colour>``."""
     lx, ly, lz = scene.board_size
-    cmds = [SetObject(mg.Box([lx, ly, lz]), _material((0.80, 0.78, 0.72)), _path("board")).lower(),
+    cmds = [SetObject(mg.Box([lx, ly, lz]), material((0.80, 0.78, 0.72)), _path("board")).lower(),
             SetTransform(_translate([0, 0, -lz / 2]), _path("board")).lower()]
     for peg_id, tip in scene.pegs.items():
         tip = np.asarray(tip, dtype=float)
@@ -147,17 +147,17 @@ def board_commands(scene: SceneGeometry) -> list[dict[str, Any]]:
         rgb = RGB.get(peg_id.rstrip("0123456789"), RGB["grey"])
         shade = tuple(c * PEG_SHADE for c in rgb) if peg_id.rstrip("0123456789") != "grey" else rgb
         p = _path("pegs", peg_id)
-        cmds.append(SetObject(mg.Cylinder(h, scene.peg_radius), _material(shade), p).lower())
+        cmds.append(SetObject(mg.Cylinder(h, scene.peg_radius), material(shade), p).lower())
         cmds.append(SetTransform(_translate([tip[0], tip[1], h / 2]) @ _rot_x(np.pi / 2), p).lower())
     geom = torus(scene.ring_radius, scene.ring_tube)
     for color in scene.rings:
-        cmds.append(SetObject(geom, _material(RGB.get(color, RGB["grey"])), _path("rings", color)).lower())
+        cmds.append(SetObject(geom, material(RGB.get(color, RGB["grey"])), _path("rings", color)).lower())
     return cmds
 
 
 def marker_commands(arm: str, size: float = 0.004) -> list[dict[str, Any]]:
     """A small sphere at ``/meshcat/<arm>/pivot`` showing the jaw pivot the twin computed."""
-    return [SetObject(mg.Sphere(size), _material((0.1, 0.1, 0.1), opacity=0.6), _path(arm, "pivot")).lower()]
+    return [SetObject(mg.Sphere(size), material((0.1, 0.1, 0.1), opacity=0.6), _path(arm, "pivot")).lower()]
 
 
 def _visual_geometry(geom, where: str):
@@ -230,7 +230,7 @@ def arm_model(urdf_path: str | Path, arm: str, base: np.ndarray, pivot_link: str
             rgba = rgba if rgba is not None else (0.75, 0.75, 0.78, 1.0)
             p = _path(arm, "links", link.name, f"v{k}")
             origin = vis.origin if vis.origin is not None else np.eye(4)
-            cmds.append(SetObject(geom, _material(rgba[:3], opacity=float(rgba[3])), p).lower())
+            cmds.append(SetObject(geom, material(rgba[:3], opacity=float(rgba[3])), p).lower())
             cmds.append(SetTransform(origin @ extra, p).lower())
     return ArmModel(name=arm, root=root, joints=joints, actuated=tuple(actuated), links=link_names,
                     pivot_link=pivot_link, base=np.asarray(base, dtype=float), commands=cmds)

@@ -21,6 +21,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scene", help="scene file (default: the one beside the recording, else the default scene)")
     p.add_argument("--out", required=True, help="the HTML file to write (replay.html)")
     p.add_argument("--fps", type=float, default=30.0, help="animation frames per second, at most 30 (default 30)")
+    p.add_argument("--perception", type=int, default=0, metavar="N",
+                   help="perception overlay at up to N identified changepoints (twin-rendered RGB-D, detection "
+                        "vs truth; about 0.2 s each; default 0 = off)")
     p.add_argument("--live", action="store_true",
                    help="also serve the scene through meshcat's own server on localhost until Ctrl-C")
     p.add_argument("--live-seconds", type=float, default=None, help=argparse.SUPPRESS)  # tests: stop after this
@@ -63,8 +66,40 @@ def arm_joint_track(actuated: tuple[str, ...], joints: np.ndarray, jaw: np.ndarr
     return np.column_stack(cols) if cols else np.zeros((n, 0))
 
 
+def changepoints(segments, t0: float, t1: float, n: int) -> list[float]:
+    """Up to ``n`` segment start times strictly inside (t0, t1), evenly chosen among them (s)."""
+    starts = sorted({round(float(s.start), 6) for s in segments or () if t0 < s.start < t1})
+    if n <= 0 or not starts:
+        return []
+    if len(starts) <= n:
+        return starts
+    return [starts[int(i)] for i in np.linspace(0, len(starts) - 1, n).round().astype(int)]
+
+
+def snapshots(rep: Any, scene: Any) -> list:
+    """Perception snapshots of the frames the replay rendered: twin cloud, detection, truth."""
+    from ringseg.errors import RingsegError
+    from ringseg.perception.detect import config_for_scene, detect
+    from twin.camera import frame_to_cloud
+    from viewer.perception import Snapshot
+
+    cfg = config_for_scene(scene)
+    out = []
+    for t, frame in sorted(rep.frames.items()):
+        frame = frame[0] if isinstance(frame, tuple) else frame
+        i = max(0, int(np.searchsorted(rep.time, t, side="right")) - 1)
+        try:
+            det = detect(frame, ring_radius=scene.ring_radius, config=cfg, where=f"frame at {t:.3f} s")
+            found, missing = det.poses, dict(det.missing)
+        except RingsegError as exc:
+            found, missing = None, {"frame": str(exc)}
+        out.append(Snapshot(t=float(t), cloud=frame_to_cloud(frame, stride=4), detected=found,
+                            truth=rep.object_poses(i), missing=missing))
+    return out
+
+
 def build_input(recording: str | Path, trace: Any, scene: Any, replay: Any, identified, fps: float,
-                subtitle: str = ""):
+                subtitle: str = "", perception: list | tuple = ()):
     """The :class:`viewer.page.PageInput` of a replayed trace (arms from the URDF, rings from the replay)."""
     from twin.robot import JAW_PIVOT_LINK, PSM_URDF
     from viewer.animation import Motion, resample
@@ -90,12 +125,14 @@ def build_input(recording: str | Path, trace: Any, scene: Any, replay: Any, iden
                     jaw_pivot={a: np.asarray(v, float) for a, v in replay.jaw_pivot.items()},
                     rings={c: np.asarray(v, float) for c, v in replay.rings.items()})
     return PageInput(title=Path(recording).name, subtitle=subtitle, motion=motion, scene=scene_geometry(scene),
-                     arms=models, identified=identified, truth=trace.segments, fps=fps)
+                     arms=models, identified=identified, truth=trace.segments, fps=fps, perception=perception)
 
 
 def _check(args: argparse.Namespace) -> None:
     from viewer.animation import MAX_FPS
 
+    if args.perception < 0:
+        raise ParameterError("--perception", f"expected a number of changepoints >= 0, got {args.perception}")
     if not 0 < args.fps <= MAX_FPS:
         raise ParameterError("--fps", f"expected 0 < fps <= {MAX_FPS:g}, got {args.fps}")
     out = Path(args.out)
@@ -124,10 +161,13 @@ def run(args: argparse.Namespace) -> int:
     scene = scene_for_recording(args.recording, args.scene)
     arms = tuple(dict.fromkeys(list(scene.board_from_rcm) + list(trace.arms)))
     identified = read_result(args.result, args.recording, arms) if args.result else None
-    stage("replaying in the twin")
-    rep = replay(trace, scene)
+    times = changepoints(identified if identified is not None else trace.segments,
+                         float(trace.time[0]), float(trace.time[-1]), args.perception)
+    stage("replaying in the twin" + (f", rendering {len(times)} frames" if times else ""))
+    rep = replay(trace, scene, render_at=times)
     inp = build_input(args.recording, trace, scene, rep, identified, args.fps,
-                      subtitle=Path(args.result).name if args.result else "")
+                      subtitle=Path(args.result).name if args.result else "",
+                      perception=snapshots(rep, scene) if times else ())
     stage(f"writing {args.out}")
     out = write_page(args.out, inp)
     print(out)

@@ -160,7 +160,8 @@
     const ringsShown = {};
     for (const r of rings) ringsShown[r.color] = r.node.object.visible ? r.node.object.position.toArray() : null;
     stateEl.textContent = JSON.stringify({ ready: true, t: t, labels: labels, true_labels: truth,
-      jaw_pivot: jawPivots(), rings: ringsShown, playing: playing, ready_ms: readyMs });
+      jaw_pivot: jawPivots(), rings: ringsShown, playing: playing, ready_ms: readyMs,
+      perception: snapShown >= 0 ? snaps[snapShown].t : null });
     return labels;
   }
   function showLabels(labels) {
@@ -183,6 +184,7 @@
       if (p) r.node.set_transform(poseMatrix(p[0], p[1]));
     }
     if (follow) applyPreset(follow, true);
+    showPerception();
     $("slider").value = t;
     $("time").textContent = t.toFixed(2) + " s";
     cursor.style.left = (100 * (t - t0) / Math.max(1e-9, t1 - t0)) + "%";
@@ -218,6 +220,29 @@
     playlist = { items: items, i: 0 };
     seek(items[0].start);
     setPlaying(true);
+  }
+
+  // ---- perception overlay: the latest snapshot at or before t ----
+  const snaps = model.perception || [];
+  const snapNodes = snaps.map((_, k) => node(["meshcat", "perception", String(k)]));
+  let perceptionOn = false, snapShown = -1;
+  function showPerception() {
+    let k = -1;
+    if (perceptionOn) for (let i = 0; i < snaps.length; i++) if (snaps[i].t <= t + 1e-9) k = i;
+    snapNodes.forEach((n, i) => { n.object.visible = i === k; });
+    snapShown = k;
+    const box = $("perception-info");
+    if (!box) return;
+    box.textContent = "";
+    if (k < 0) return;
+    const s = snaps[k];
+    el("b", "", "perception at " + s.t.toFixed(2) + " s (solid: detected, wire: true)", box);
+    for (const kind of ["ring", "peg"]) {
+      const ids = Object.keys(s.errors_mm).filter((id) => id.startsWith(kind + ":"));
+      if (ids.length) el("div", "", kind + "s (error, mm): " + ids.map((id) => id.slice(kind.length + 1) + " " +
+        s.errors_mm[id].toFixed(1)).join(", "), box);
+    }
+    for (const id of Object.keys(s.missing)) el("div", "missing", id + ": not found (" + s.missing[id] + ")", box);
   }
 
   // ---- camera presets ----
@@ -349,6 +374,13 @@
     slider.addEventListener("input", () => { playlist = null; seek(Number(slider.value)); });
     $("play").addEventListener("click", () => { playlist = null; if (!playing && t >= t1) seek(t0); setPlaying(!playing); });
     $("speed").addEventListener("change", (e) => { speed = Number(e.target.value); });
+    if (snaps.length) {
+      const lab = el("label", "", null, $("controls"));
+      const cb = el("input", "", null, lab);
+      cb.type = "checkbox"; cb.id = "perception";
+      lab.appendChild(document.createTextNode(" perception (" + snaps.length + ")"));
+      cb.addEventListener("change", () => { perceptionOn = cb.checked; showPerception(); writeState(); viewer.set_dirty(); });
+    }
     const cams = $("cameras");
     for (const name of Object.keys(model.scene.presets)) {
       const b = document.createElement("button");
