@@ -191,15 +191,3 @@ def write_ply(path: str | Path, cloud: np.ndarray) -> Path:
         if not o3d.io.write_point_cloud(str(tmp), to_open3d(cloud), write_ascii=False):
             raise ParameterError(str(path), "open3d could not write the point cloud")
     return Path(path)
-
-
-def camera_info(K: CameraIntrinsics, frame_id: str = "camera_color_optical_frame") -> dict:
-    """The fields of a ``sensor_msgs/CameraInfo`` for ``K`` (plumb-bob, no distortion), as plain values."""
-    return {"header_frame_id": frame_id, "height": K.height, "width": K.width, "distortion_model": "plumb_bob",
-            "d": [0.0] * 5, "k": K.matrix().reshape(-1).tolist(), "r": np.eye(3).reshape(-1).tolist(),
-            "p": np.hstack([K.matrix(), np.zeros((3, 1))]).reshape(-1).tolist()}
-
-
-#: RealSense-style topic names for frames written into a recording.
-TOPICS = {"color": "/camera/color/image_raw", "depth": "/camera/aligned_depth_to_color/image_raw",
-          "camera_info": "/camera/color/camera_info"}

@@ -122,7 +122,7 @@ def _get(obj: Mapping[str, Any], key: str, where: str, kind: str = "object") -> 
     if not isinstance(obj, dict):
         raise SceneError(where, f"expected an object, got {type(obj).__name__}")
     if key not in obj:
-        raise SceneError(f"{where}.{key}", f"missing; expected {kind}")
+        raise SceneError(f"{where}{'.' if ': ' in where else ': '}{key}", f"missing; expected {kind}")
     return obj[key]
 
 
