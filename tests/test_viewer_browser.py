@@ -26,6 +26,7 @@ from viewer.scene import RGB  # noqa: E402
 from viewer.timeline import labels_at  # noqa: E402
 
 T_SEEK = 12.5
+EVIL = "<img src=x onerror=\"document.title='owned'\">&amp;"
 
 
 def _joint_path(t: np.ndarray, phase: float) -> np.ndarray:
@@ -57,9 +58,9 @@ def _input():
     truth = (Segment(0, 6, "PSM1", "move_ring"), Segment(6, 20, "PSM1", "extract"))
     trace = Trace(time=t, arms=arms, segments=truth)
     ident = (Segment(0, 5, "PSM1", "move_ring"), Segment(5, 12.6, "PSM1", "grasp"),
-             Segment(0, 20, "PSM2", "move_center"))
+             Segment(0, 20, "PSM2", "move_center"), Segment(15, 16, "PSM2", EVIL))
     rep = SimpleNamespace(time=t, rings=rings, jaw_pivot=pivots)
-    inp = build_input("run <b>&amp;</b>.bag", trace, scene, rep, ident, 30.0)
+    inp = build_input(f"runs/{EVIL}.bag", trace, scene, rep, ident, 30.0)
     return inp, pivots
 
 
@@ -168,3 +169,13 @@ def test_gallery_plays_the_instances_of_a_class(page):
     assert s["playing"] is True and 0.0 <= s["t"] < 6.0
     d.execute_script("window.ringseg.pause()")
     assert _state(d)["playing"] is False
+
+
+def test_text_from_recordings_and_results_stays_text(page):
+    d = page["driver"]
+    assert d.find_elements("css selector", "img") == []
+    assert d.title == EVIL + ".bag" and d.find_element("id", "title").text == EVIL + ".bag"
+    s = d.execute_script("return window.ringseg.seek(15.5) && window.ringseg.state()")
+    assert s["labels"]["PSM2"] == EVIL
+    assert d.find_element("css selector", "#label-PSM2 .act").text == EVIL
+    assert EVIL in d.find_element("id", "gallery").get_attribute("textContent")
