@@ -1,15 +1,143 @@
-"""`ringseg perceive` (argument definitions and the glue to the implementation)."""
+"""`ringseg perceive RECORDING [--scene FILE] [--at T ...|--every S] [--noise] --out DIR`
+
+Replays the recording in the twin, renders the scene camera at the chosen times (or reads the
+recording's own RGB-D frames with ``--frames recorded``), perceives rings, pegs and the base, and
+compares with the twin's truth: position errors, detection precision/recall (objects at least half
+visible), fluent agreement, time per frame. Writes ``DIR/perception.json`` (the summary),
+``DIR/perception_details.json`` (per fluent kind, per frame), ``DIR/errors.png`` and
+``DIR/frames/frame_<i>_<t>s.png`` (detections drawn).
+"""
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import time as _time
+from pathlib import Path
 
-from ringseg.errors import RingsegError
+import numpy as np
+
+from ringseg.errors import InputFileError, ParameterError
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("args", nargs="*")
+    p.add_argument("recording", help="a recording (.bag, .mcap, ROS 2 folder) made in the twin or with its scene")
+    p.add_argument("--scene", default=None, help="scene file (default: RECORDING's .scene.json beside it, "
+                   "else the default scene)")
+    when = p.add_mutually_exclusive_group()
+    when.add_argument("--at", type=float, nargs="+", metavar="T", help="times (s) to perceive")
+    when.add_argument("--every", type=float, metavar="S", help="perceive every S seconds (default 1.0)")
+    p.add_argument("--noise", action="store_true", help="add the D435-like depth noise to rendered frames")
+    p.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
+    p.add_argument("--frames", choices=("twin", "recorded"), default="twin",
+                   help="twin: render in the twin (default); recorded: the recording's own RGB-D topics")
+    p.add_argument("--min-visible", type=float, default=0.5,
+                   help="recall counts objects at least this fraction visible (default 0.5)")
+    p.add_argument("--no-images", action="store_true", help="skip the per-frame pictures")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--overwrite", action="store_true", help="replace DIR/perception.json if it exists")
+
+
+def _times(trace, at, every) -> list[float]:
+    t0, t1 = float(trace.time[0]), float(trace.time[-1])
+    if at:
+        bad = [t for t in at if not (t0 <= t <= t1)]
+        if bad:
+            raise ParameterError("--at", f"time {bad[0]} s is outside the recording [{t0:.3f}, {t1:.3f}] s")
+        return sorted(float(t) for t in at)
+    step = 1.0 if every is None else every
+    if not (np.isfinite(step) and step > 0):
+        raise ParameterError("--every", f"expected a positive number of seconds, got {step}")
+    return [float(t) for t in np.arange(t0, t1 + 1e-9, step)]
+
+
+def _set_ring_poses(world, ring_rows: dict[str, np.ndarray]) -> None:
+    import pybullet as pb
+
+    for colour, row in ring_rows.items():
+        pb.resetBasePositionAndOrientation(world.rings[colour].body, list(row[:3]), list(row[3:7]),
+                                           physicsClientId=world.client)
+
+
+def _visibility(empty_world, seg, ring_rows) -> dict[str, float]:
+    """Object id -> visible pixels / pixels with no arm in the view (rings placed as in the frame)."""
+    _set_ring_poses(empty_world, ring_rows)
+    _, alone = empty_world.render(with_segmentation=True)
+    n_alone, n_vis = alone.visible(), seg.visible()
+    return {k: (n_vis.get(k, 0) / c if c else 0.0) for k, c in n_alone.items() if k.startswith(("ring:", "peg:"))}
 
 
 def run(args: argparse.Namespace) -> int:
-    raise RingsegError("ringseg perceive", "this command is not in this build yet")
+    from ringseg.atomic import write_json
+    from ringseg.fluents import arm_states_at, compute_fluents
+    from ringseg.io import read_recording, rgbd_frame_at
+    from ringseg.perception import config_for_scene, detect
+    from ringseg.perception.draw import draw_detection, plot_errors, write_png
+    from ringseg.perception.validate import compare, summarize
+    from ringseg.progress import progress, stage
+    from twin.camera import DepthNoise
+    from twin.replay import replay
+    from twin.scene import scene_for_recording
+    from twin.world import World
+
+    out = Path(args.out)
+    target = out / "perception.json"
+    if target.exists() and not args.overwrite:
+        raise InputFileError(target, "exists already; choose another --out or pass --overwrite")
+    if not 0.0 <= args.min_visible <= 1.0:
+        raise ParameterError("--min-visible", f"expected a fraction in [0, 1], got {args.min_visible}")
+    rec = Path(args.recording)
+    if not rec.exists():
+        raise InputFileError(rec, "not found")
+    trace = read_recording(rec)
+    scene = scene_for_recording(rec, args.scene)
+    times = _times(trace, args.at, args.every)
+    cfg = config_for_scene(scene)
+    stage(f"replaying {rec.name} in the twin ({len(times)} frames)")
+    res = replay(trace, scene, render_at=times if args.frames == "twin" else (),
+                 noise=DepthNoise() if args.noise else None, seed=args.seed, with_segmentation=True,
+                 progress=None)
+    calib = None if all(a.position is not None for a in trace.arms.values()) else scene.board_from_rcm
+    comparisons = []
+    pictures = []
+    with World(dataclasses.replace(scene, board_from_rcm={})) as empty:
+        for k, t in enumerate(progress(times, desc="perceive", total=len(times))):
+            i = max(0, int(np.searchsorted(res.time, t, side="right")) - 1)
+            rows = {c: a[i] for c, a in res.rings.items()}
+            truth = res.object_poses(i)
+            if args.frames == "twin":
+                frame, seg = res.frames[t]
+                visible = _visibility(empty, seg, rows)
+            else:
+                frame = dataclasses.replace(rgbd_frame_at(trace, t), board_from_camera=scene.board_from_camera)
+                visible = None
+            arms = arm_states_at(trace, t, board_from_rcm=calib)
+            t0 = _time.perf_counter()
+            det = detect(frame, ring_radius=scene.ring_radius, config=cfg, where=f"{rec}: frame at {t:.3f} s")
+            perceived = compute_fluents(det.poses, arms)
+            seconds = _time.perf_counter() - t0
+            comparisons.append(compare(det.poses, truth, visible=visible, min_visible=args.min_visible, time=t,
+                                       fluents_truth=compute_fluents(truth, arms), fluents_perceived=perceived,
+                                       seconds=seconds))
+            if not args.no_images:
+                pictures.append((out / "frames" / f"frame_{k:04d}_{t:08.3f}s.png", draw_detection(frame, det, truth)))
+    main, details = summarize(comparisons, args.min_visible)
+    details = {"recording": str(rec), "frames_source": args.frames, "noise": bool(args.noise), **details}
+    for path, img in pictures:
+        write_png(path, img)
+    plot_errors(comparisons, out / "errors.png")
+    write_json(out / "perception_details.json", details)
+    write_json(target, main)
+    r, p = main["ring_center_error_mm"], main["peg_tip_error_mm"]
+
+    def fmt(s):
+        return "n/a" if s["median"] is None else f"median {s['median']:.2f}, p95 {s['p95']:.2f}, max {s['max']:.2f} mm"
+    print(f"{rec}: {len(comparisons)} frames ({args.frames}{', depth noise' if args.noise else ''})")
+    print(f"  ring centres: {fmt(r)}")
+    print(f"  peg tips:     {fmt(p)}")
+    d = main["detection"]
+    print(f"  detection: precision {d['precision']}, recall {d['recall']} (objects >= {args.min_visible:.0%} visible)")
+    print(f"  fluent agreement {main['fluent_agreement']:.4f}  (" + ", ".join(
+        f"{k} {v:.3f}" for k, v in details["fluent_agreement_by_kind"].items()) + ")")
+    print(f"  {main['ms_per_frame']} ms per frame (perception + fluents); written {target}")
+    return 0

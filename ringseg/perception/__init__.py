@@ -3,6 +3,6 @@
 ``detect(frame, ring_radius=...)`` is the entry point; see docs/perception.md.
 """
 
-from ringseg.perception.detect import Detection, PerceptionConfig, detect, detect_cloud
+from ringseg.perception.detect import Detection, PerceptionConfig, config_for_scene, detect, detect_cloud
 
-__all__ = ["Detection", "PerceptionConfig", "detect", "detect_cloud"]
+__all__ = ["Detection", "PerceptionConfig", "config_for_scene", "detect", "detect_cloud"]

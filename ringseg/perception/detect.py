@@ -161,9 +161,18 @@ def _detect_points(by_colour: Mapping[str, np.ndarray], board: np.ndarray | None
     for colour in (*COLORS, "grey"):
         pts = by_colour.get(colour, np.zeros((0, 3)))
         ids = [p for p in cfg.peg_ids if (p.rstrip("0123456789") == colour)]
+        remaining = np.ones(len(pts), bool)
+        if colour != "grey":  # the ring first: its tight inliers never include the peg it surrounds
+            ring, why = fit_ring(pts, ring_radius, cfg.tube_radius, tolerance=cfg.ring_tolerance,
+                                 min_points=cfg.min_points, viewpoint=camera if cfg.ray_residuals else None,
+                                 rng=rng)
+            if ring is None:
+                missing[f"ring:{colour}"] = f"no {colour} pixels" if len(pts) == 0 else why
+            else:
+                rings[colour] = ring
+                remaining &= ~ring.inliers
         found: list[PegFit] = []
         why = ""
-        remaining = np.ones(len(pts), bool)
         for _ in ids:
             fit, why = fit_peg(pts[remaining], cfg.peg_radius, search, **peg_kw)
             if fit is None:
@@ -178,18 +187,6 @@ def _detect_points(by_colour: Mapping[str, np.ndarray], board: np.ndarray | None
         for pid in ids:
             if pid not in pegs:
                 missing[f"peg:{pid}"] = (f"no {colour} pixels" if len(pts) == 0 else why or "not matched to the layout")
-        if colour == "grey":
-            continue
-        ring, why = fit_ring(pts[remaining], ring_radius, cfg.tube_radius, tolerance=cfg.ring_tolerance,
-                             min_points=cfg.min_points, viewpoint=camera if cfg.ray_residuals else None, rng=rng)
-        if ring is None:
-            if len(pts) == 0:
-                why = f"no {colour} pixels"
-            elif not remaining.any():
-                why = f"no {colour} pixels besides the {colour} peg's"
-            missing[f"ring:{colour}"] = why
-        else:
-            rings[colour] = ring
     plane = None
     base = None
     if cfg.detect_base:
@@ -273,3 +270,14 @@ def detect_cloud(cloud: np.ndarray, *, ring_radius: float, config: PerceptionCon
         pixels[colour] = int(m.sum())
     board = xyz[color_mask(hsv, list(cfg.hsv_ranges["board"]))] if cfg.detect_base else None
     return _detect_points(by_colour, board, ring_radius, cfg, t0, pixels)
+
+
+def config_for_scene(scene, **overrides) -> PerceptionConfig:
+    """A :class:`PerceptionConfig` with the dimensions and peg layout of a scene (any object with
+    ``tube_radius``, ``peg_radius``, ``peg_height`` and ``pegs``: id -> (3,) tip, e.g. the twin's
+    ``Scene``), plus ``overrides``."""
+    layout = {k: (float(v[0]), float(v[1])) for k, v in scene.pegs.items()}
+    kw = dict(tube_radius=float(scene.tube_radius), peg_radius=float(scene.peg_radius),
+              peg_height=float(scene.peg_height), peg_layout=layout, peg_ids=tuple(scene.pegs))
+    kw.update(overrides)
+    return PerceptionConfig(**kw)

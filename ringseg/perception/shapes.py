@@ -326,55 +326,76 @@ def fit_peg(points: np.ndarray, peg_radius: float, search_radius: float, *, cand
 def _peg_at(points: np.ndarray, a: np.ndarray, peg_radius: float, search_radius: float, *, min_points: int,
             min_extent: float, max_height: float, peg_height: float | None, height_tolerance: float,
             bottom_fraction: float, gap: float, max_rms: float, top_band: float, min_top_points: int,
-            camera_xy: np.ndarray | None) -> tuple[PegFit | None, str]:
-    """Refine and check the peg hypothesis whose axis passes near (x, y) = ``a`` (see :func:`fit_peg`)."""
+            camera_xy: np.ndarray | None, core_margin: float = 0.0015) -> tuple[PegFit | None, str]:
+    """Refine and check the peg hypothesis whose axis passes near (x, y) = ``a`` (see :func:`fit_peg`).
+
+    Only points within ``peg_radius + core_margin`` of the axis count as the peg's (a ring around
+    the peg, even off-centre, stays outside); same-coloured points at the tip's height around that
+    core mean the "top face" is part of something wider (a ring held at the pegs' height).
+    """
     z = points[:, 2]
-    inl = np.einsum("nj,nj->n", points[:, :2] - a, points[:, :2] - a) < search_radius ** 2
-    rms, n_top, top_spread = 0.0, 0, 0.0
-    for _ in range(2):
-        q = points[inl]
-        if len(q) < min_points:
-            return None, f"too few points on the peg ({len(q)} < {min_points})"
+    xy = points[:, :2]
+    near = np.einsum("nj,nj->n", xy - a, xy - a) < search_radius ** 2
+    q = points[near]
+    if len(q) < min_points:
+        return None, f"too few points on the peg ({len(q)} < {min_points})"
+    if peg_height is not None:  # the flat top nearest the nominal height
+        band = q[np.abs(q[:, 2] - peg_height) < height_tolerance, 2]
+        if len(band) == 0:
+            return None, f"no points near the pegs' height ({peg_height * 1e3:.0f} mm)"
+        z_tip = _top_mode(band, peg_height, top_band)
+    else:
         z_top = _contiguous_top(q[:, 2], gap)
-        q = q[q[:, 2] <= z_top + 1e-9]
-        z_tip = _top_mode(q[:, 2], z_top, top_band)
-        top = np.abs(q[:, 2] - z_tip) < 2 * top_band
-        side = q[:, 2] < z_tip - 2 * top_band
+        z_tip = _top_mode(q[q[:, 2] <= z_top + 1e-9, 2], z_top, top_band)
+    core_r2 = (peg_radius + core_margin) ** 2
+    rms, n_top = 0.0, 0
+    for _ in range(2):
+        top = near & (np.abs(z - z_tip) < 2 * top_band)
         n_top = int(top.sum())
-        a_top = q[top, :2].mean(axis=0) if n_top >= min_top_points else None
-        if side.sum() >= 8:
+        a_top = xy[top].mean(axis=0) if n_top >= min_top_points else None
+        guess = a_top if a_top is not None else a
+        core = np.einsum("nj,nj->n", xy - guess, xy - guess) < core_r2
+        side = core & (z < z_tip - 2 * top_band)
+        n_side = int(side.sum())
+        if n_side >= 8:
             start = a_top
             if start is None:
-                c = q[side, :2].mean(axis=0)
+                c = xy[side].mean(axis=0)
                 away = c - camera_xy if camera_xy is not None else np.zeros(2)
                 nrm = np.linalg.norm(away)
                 start = c + (np.pi / 4) * peg_radius * away / nrm if nrm > 1e-9 else c
-            a_side, rms = _circle_fixed_radius(q[side, :2], start, peg_radius)
+            a_side, rms = _circle_fixed_radius(xy[side], start, peg_radius)
             w_top = n_top if a_top is not None else 0
-            a = (a_side * side.sum() + (a_top * w_top if a_top is not None else 0.0)) / (side.sum() + w_top)
+            a = (a_side * n_side + (a_top * w_top if a_top is not None else 0.0)) / (n_side + w_top)
         elif a_top is not None:
             a, rms = a_top, 0.0
         else:
             return None, "neither a top face nor a side of a cylinder"
-        inl = (np.einsum("nj,nj->n", points[:, :2] - a, points[:, :2] - a)
-               < (peg_radius + 0.5 * (search_radius - peg_radius)) ** 2) & (z <= z_top + gap)
-        if n_top:
-            top_spread = float(np.quantile(np.linalg.norm(q[top, :2] - a, axis=1), 0.9))
-    q = points[inl]
-    zq = q[q[:, 2] <= z_top + 1e-9, 2]
+        d2 = np.einsum("nj,nj->n", xy - a, xy - a)
+        core = d2 < core_r2
+        zc = z[core & (z <= z_tip + 2 * top_band)]
+        if len(zc) == 0:
+            return None, "no points on the refined axis"
+        z_tip = _top_mode(zc, z_tip, top_band)
+        near = d2 < search_radius ** 2
+    top = core & (np.abs(z - z_tip) < 2 * top_band)
+    n_top = int(top.sum())
+    inl = core & (z <= z_tip + 2 * top_band)
+    zq = z[inl]
     extent = float(z_tip - zq.min())
     has_top = n_top >= min_top_points
+    around = int((near & ~core & (np.abs(z - z_tip) < 2 * top_band)).sum())
     if z_tip > max_height:
         return None, f"cylinder top at {z_tip * 1e3:.0f} mm is above the highest peg ({max_height * 1e3:.0f} mm)"
     if peg_height is not None and abs(z_tip - peg_height) > height_tolerance:
         return None, (f"cylinder top at {z_tip * 1e3:.1f} mm, a peg's is at {peg_height * 1e3:.1f} "
                       f"+- {height_tolerance * 1e3:.0f} mm")
-    if has_top and top_spread > peg_radius + 2 * top_band:
-        return None, f"top face wider than a peg ({top_spread * 1e3:.1f} mm > {peg_radius * 1e3:.1f} mm)"
+    if has_top and around > max(4, 0.25 * n_top):
+        return None, f"the top face continues beyond a peg's radius ({around} points around it)"
     if not has_top and (extent < min_extent or zq.min() > bottom_fraction * z_tip):
         return None, f"no top face and the side spans {extent * 1e3:.1f} mm from {zq.min() * 1e3:.0f} mm"
     if rms > max_rms:
         return None, f"points do not fit a vertical cylinder (rms {rms * 1e3:.2f} mm)"
     evidence = min(1.0, n_top / (3 * min_top_points)) if has_top else min(1.0, extent / (3 * min_extent))
-    conf = float(evidence * np.clip(1 - rms / (2 * max_rms), 0, 1) * min(1.0, len(q) / (3 * min_points)))
+    conf = float(evidence * np.clip(1 - rms / (2 * max_rms), 0, 1) * min(1.0, int(inl.sum()) / (3 * min_points)))
     return PegFit(tip=np.array([a[0], a[1], z_tip]), inliers=inl, rms=rms, extent=extent, confidence=conf), ""
