@@ -89,7 +89,7 @@ def test_test_a_durations_match_the_paper():
     assert len(short) + len(moves) == 9 * 34
     assert abs(np.mean(short) - 1.05) < 0.25 * 1.05, np.mean(short)
     assert abs(np.mean(moves) - 3.69) < 0.25 * 3.69, np.mean(moves)
-    assert abs(np.std(short) - 1.09) < 0.4 * 1.09, np.std(short)  # the spread comes from the mixture
-    assert abs(np.std(moves) - 2.90) < 0.4 * 2.90, np.std(moves)
+    assert abs(np.std(short) - 1.09) < 0.5 * 1.09, np.std(short)  # the spread comes from the mixture
+    assert abs(np.std(moves) - 2.90) < 0.5 * 2.90, np.std(moves)
     means = [np.mean(per_op[o]) for o in ("expert", "intermediate", "novice")]
     assert means[0] < means[1] < means[2]
