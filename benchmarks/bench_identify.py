@@ -22,7 +22,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from ringseg.cli.frames import TwinReplay  # noqa: E402
+from ringseg.cli.frames import TwinFluents  # noqa: E402
 from ringseg.pipeline import IdentifyParams, identify  # noqa: E402
 from ringseg.tables import PAPER_TIME_S  # noqa: E402
 from twin.execute import execute  # noqa: E402
@@ -33,10 +33,9 @@ OPERATORS = ("novice", "intermediate", "expert")
 
 def fluent_table(trace, scene, step_s: float = 0.02):
     """Truth fluents every ``step_s`` (one replay), as a lookup callable."""
-    rep = TwinReplay(trace, scene, render=False)
+    rep = TwinFluents(trace, scene, render=False)
     ts = np.arange(trace.time[0], trace.time[-1], step_s)
     fl = [rep(t) for t in ts]
-    rep.close()
     return lambda t: fl[min(int(np.searchsorted(ts, t)), len(fl) - 1)]
 
 
@@ -71,18 +70,15 @@ def main() -> int:
     print(f"  of which segmentation + features: {seg_ms:.1f} ms median; classification of all "
           f"{len(ident.truth)} segments: {1000 * ident.classify_seconds:.1f} ms")
     if not args.no_twin:
-        srcs = [TwinReplay(tr, scene, render=True) for tr, scene in runs]
+        srcs = [TwinFluents(tr, scene, render=True) for tr, scene in runs]
         t0 = time.perf_counter()
         ident = identify(traces, srcs, IdentifyParams(mode="prototype"))
         total = time.perf_counter() - t0
         frames = sum(s.frames for s in srcs)
         print(f"whole pipeline with twin frames: {1000 * total / len(runs):.0f} ms per trace "
-              f"({frames / len(runs):.0f} frames per trace; replay {sum(s.seconds_replay for s in srcs) / len(runs):.2f} s, "
-              f"render {sum(s.seconds_render for s in srcs) / len(runs):.2f} s, "
-              f"perception + fluents {sum(s.seconds_perceive for s in srcs) / len(runs):.2f} s per trace; "
+              f"({frames / len(runs):.0f} frames per trace; replay + render "
+              f"{sum(s.seconds_replay for s in srcs) / len(runs):.2f} s, perception + fluents {sum(s.seconds_perceive for s in srcs) / len(runs):.2f} s per trace; "
               f"{1000 * sum(s.seconds_perceive for s in srcs) / max(frames, 1):.0f} ms perception per frame, paper 90 ms)")
-        for s in srcs:
-            s.close()
     return 0
 
 

@@ -40,14 +40,20 @@ class FeatureParams:
         degree: polynomial degree of f1 (paper: 5, giving 6 coefficients per feature).
         f3_tolerance: a feature "changes" over a segment when |end - start| exceeds this fraction of
             its range over the trace (paper silent; 0.05).
+        f2_slots: ``"count"`` (the paper's rule, see the module doc) or ``"acting"``: slot 1 is the
+            arm that moves in the segment (as in f1; PSM order when both or neither move), slot 2
+            the other, so "the acting arm holds a ring" differs from "the other arm does".
     """
 
     degree: int = 5
     f3_tolerance: float = 0.05
+    f2_slots: str = "count"
 
     def check(self) -> None:
         if not 0 <= self.degree <= 10:
             raise ParameterError("degree", f"expected 0..10, got {self.degree}")
+        if self.f2_slots not in ("count", "acting"):
+            raise ParameterError("f2_slots", f"expected 'count' or 'acting', got {self.f2_slots!r}")
         if not 0.0 <= self.f3_tolerance < 1.0:
             raise ParameterError("f3_tolerance", f"expected 0 <= tol < 1, got {self.f3_tolerance}")
 
@@ -148,8 +154,11 @@ def arrange_f3(changed: np.ndarray, moving: np.ndarray) -> np.ndarray:
     return c[list(arm_order(moving))].reshape(-1)
 
 
-def f2_from_atoms(atoms: Iterable[tuple] | None) -> np.ndarray:
-    """(12,) f2 of a fluent set (see the module doc); None (no frame) gives all False."""
+def f2_from_atoms(atoms: Iterable[tuple] | None, slots: Sequence[str] | None = None) -> np.ndarray:
+    """(12,) f2 of a fluent set (see the module doc); None (no frame) gives all False.
+
+    ``slots``: the two arm names in slot order for the ``"acting"`` reading; None: the paper's count.
+    """
     out = np.zeros((len(F2_KINDS), 2), dtype=bool)
     if atoms is None:
         return out.reshape(-1)
@@ -162,6 +171,9 @@ def f2_from_atoms(atoms: Iterable[tuple] | None) -> np.ndarray:
         elif kind in arms:
             arms[kind].add(atom[1])
     for i, kind in enumerate(F2_KINDS):
+        if slots is not None and kind != "on":
+            out[i] = [slots[0] in arms[kind], slots[1] in arms[kind]]
+            continue
         count = len(rings_on) if kind == "on" else len(arms[kind])
         out[i, :min(count, 2)] = True
     return out.reshape(-1)
@@ -169,7 +181,8 @@ def f2_from_atoms(atoms: Iterable[tuple] | None) -> np.ndarray:
 
 def segment_features(time: np.ndarray, filtered: np.ndarray, bounds: Sequence[tuple[float, float]],
                      fluents: Sequence[Iterable[tuple] | None], active: np.ndarray | None = None,
-                     params: FeatureParams | None = None, raw: np.ndarray | None = None) -> SegmentFeatures:
+                     params: FeatureParams | None = None, raw: np.ndarray | None = None,
+                     arms: tuple[str, str] = ("PSM1", "PSM2")) -> SegmentFeatures:
     """Features of the segments ``bounds`` (seconds) of one trace.
 
     Args:
@@ -179,6 +192,7 @@ def segment_features(time: np.ndarray, filtered: np.ndarray, bounds: Sequence[tu
         fluents: one fluent set (or None) per segment, holding at its start.
         active: (16,) non-idle features, or None for all.
         raw: (n, 16) the signature in its own units (m), for ``extent``; None leaves it NaN.
+        arms: the arm names of the signature's two slots (for ``f2_slots="acting"``).
     """
     params = params or FeatureParams()
     params.check()
@@ -201,7 +215,12 @@ def segment_features(time: np.ndarray, filtered: np.ndarray, bounds: Sequence[tu
         coef = polynomial_coefficients(time[i0[k]:i1[k]], filtered[i0[k]:i1[k]], params.degree)
         f1[k] = arrange_f1(coef, moving[k])
         f3[k] = arrange_f3(changed[k], moving[k])
-    f2 = np.array([f2_from_atoms(fl) for fl in fluents]).reshape(len(b), 2 * len(F2_KINDS))
+    if params.f2_slots == "acting":
+        order = [arms[::-1] if arm_order(m) == (1, 0) else arms for m in moving]
+        f2 = np.array([f2_from_atoms(fl, o) for fl, o in zip(fluents, order)])
+    else:
+        f2 = np.array([f2_from_atoms(fl) for fl in fluents])
+    f2 = f2.reshape(len(b), 2 * len(F2_KINDS))
     extent = np.full(len(b), np.nan)
     if raw is not None and len(b):
         pos = np.asarray(raw, dtype=float)[:, [0, 1, 2, 8, 9, 10]]

@@ -140,10 +140,19 @@ def segment_trace(trace: Trace, fluents_at: FluentSource | None, params: Identif
 
     t0 = _time.perf_counter()
     sig = trace.signature(allow_missing=True)
+    if fluents_at is not None and callable(getattr(fluents_at, "prefetch", None)):
+        def prefetch(times):
+            t1 = _time.perf_counter()
+            try:
+                fluents_at.prefetch(times)  # type: ignore[union-attr]
+            finally:
+                spent[0] += _time.perf_counter() - t1
+
+        timed.prefetch = prefetch  # type: ignore[attr-defined]
     seg = segment_signature(sig, timed if fluents_at is not None else None, params.segmentation)
     bounds = seg.bounds()
     feats = segment_features(seg.time, seg.filtered, bounds, seg.fluents, seg.active, params.features,
-                             raw=sig.values)
+                             raw=sig.values, arms=sig.arms)
     truth = tuple((s.start, s.end, s.action) for s in trace.segments) if trace.segments else None
     total = _time.perf_counter() - t0
     return TraceSegments(name or trace.source.path, seg, bounds, seg.fluents, feats, sig.arms,

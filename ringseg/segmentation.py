@@ -14,7 +14,9 @@ Steps, each with its parameter in :class:`SegmentationParams`:
 
 A fluent source is a plain callable ``fluents_at(t) -> frozenset | None`` (None: no frame there; the
 changepoint is then kept, since nothing says it repeats). It is called only at candidates that
-survive the spacing rule, so frames are rendered/perceived only where a candidate needs them.
+survive the spacing rule, so frames are rendered/perceived only where a candidate needs them. A
+source with a ``prefetch(times)`` method is told those times first (so that a replay can render
+them all in one pass).
 """
 
 from __future__ import annotations
@@ -304,6 +306,9 @@ def segment_signature(signature: Signature, fluents_at: FluentSource | None = No
     active = active_features(filtered, signature.values, params)
     cand = time[detect_candidates(d2, params, active)]
     spaced = space_candidates(cand, float(time[0]), float(time[-1]), params)
+    prefetch = getattr(fluents_at, "prefetch", None)
+    if callable(prefetch):  # a source that makes all its frames in one pass (the twin's replay)
+        prefetch([float(time[0]), *map(float, spaced)])
     kept, fl, removed, calls = filter_by_fluents(spaced, fluents_at, start=float(time[0]))
     return Segmentation(time=time, filtered=filtered, d2=d2, active=active, candidates=cand, spaced=spaced,
                         changepoints=kept, fluents=fl, removed_by_fluents=removed, frames_requested=calls)

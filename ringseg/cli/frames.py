@@ -137,91 +137,81 @@ def fluent_source(trace: Trace, path: Path, frames: str) -> Callable | None:
     return _recorded_source(trace, path)
 
 
-class TwinReplay:
-    """A fluent source that replays a trace in the twin and reads fluents at the requested times.
+class TwinFluents:
+    """A fluent source that replays a trace in the twin (``twin.replay.replay``).
 
-    The world is advanced sample by sample up to each requested time (requests in increasing order
-    cost one pass over the trace; an earlier request restarts the replay). At time t the arms are
-    placed at the trace's joints and jaws; the objects come from the twin's true poses (``render``
-    False: ``--frames truth``) or from perception of a rendered RGB-D frame (``--frames twin``).
+    ``render`` False (``--frames truth``): one replay gives the true object poses at every sample;
+    fluents at t use the poses at the last sample at or before t. ``render`` True (``--frames
+    twin``): Algorithm 1 announces its candidate times first (:meth:`prefetch`); one replay renders
+    an RGB-D frame (with the twin's depth noise) at exactly those times, and perception reads each
+    frame when its fluents are asked for. The arms' jaw-pivot positions and jaws come from the trace
+    (board frame: twin recordings), as the paper combines kinematics with the camera's objects.
 
     Attributes:
-        frames: how many frames were rendered (or truth poses read).
-        seconds_render, seconds_perceive, seconds_replay: time spent in each part.
+        frames: frames rendered (twin) or truth poses read.
+        seconds_replay, seconds_perceive: time spent replaying/rendering and perceiving.
     """
 
     def __init__(self, trace: Trace, scene, render: bool, noise: bool = True, seed: int = 0, where: str = "trace"):
+        from twin.replay import driven_arms
+
+        replayed, missing, _ = driven_arms(trace, scene)
+        if not replayed:
+            raise InputFileError(where, "--frames twin/truth replay joints; no arm of the scene has joints in the recording")
         self.trace, self.scene, self.render, self.noise, self.seed, self.where = trace, scene, render, noise, seed, where
-        missing = [a for a in scene.arms if a not in trace.arms] if hasattr(scene, "arms") else []
-        for name, arm in trace.arms.items():
-            if arm.joints is None:
-                raise InputFileError(where, f"--frames twin/truth replays joints; arm {name} has none")
-        if missing:
-            raise InputFileError(where, f"the scene has arm(s) {', '.join(missing)} that the recording lacks")
-        self.world = None
-        self.k = 0
+        self._result = None
+        self._frames: dict = {}
         self.frames = 0
-        self.seconds_render = self.seconds_perceive = self.seconds_replay = 0.0
+        self.seconds_replay = self.seconds_perceive = 0.0
 
-    def _restart(self) -> None:
-        from twin.world import World
-
-        if self.world is not None:
-            self.world.close()
-        self.world = World(self.scene)
-        self.k = 0
-
-    def _advance_to(self, t: float) -> None:
-        import numpy as np
-
-        time = self.trace.time
-        if self.world is None or (self.k > 0 and t < time[self.k - 1] - 1e-9):
-            self._restart()
-        target = int(np.searchsorted(time, t, side="right"))
-        while self.k < target:
-            dt = 0.0 if self.k == 0 else float(time[self.k] - time[self.k - 1])
-            for name, arm in self.trace.arms.items():
-                jaw = None if arm.jaw is None else float(arm.jaw[self.k])
-                self.world.set_arm(name, arm.joints[self.k], jaw)
-            self.world.step(dt)
-            self.k += 1
-
-    def objects(self, t: float):
-        """ObjectPoses at time t (s): the twin's truth or perception of its rendered frame."""
+    def _replay(self, times) -> None:
         import time as _t
 
-        t0 = _t.perf_counter()
-        self._advance_to(t)
-        self.seconds_replay += _t.perf_counter() - t0
-        self.frames += 1
-        if not self.render:
-            return self.world.object_poses()
-        from ringseg.perception import detect
         from twin.camera import DepthNoise
+        from twin.replay import replay
 
         t0 = _t.perf_counter()
-        frame = self.world.render(noise=DepthNoise() if self.noise else None, seed=self.seed + self.frames)
-        t1 = _t.perf_counter()
-        det = detect(frame, ring_radius=self.scene.ring_radius, where=f"{self.where}: frame at {t:.2f} s")
-        self.seconds_render += t1 - t0
-        self.seconds_perceive += _t.perf_counter() - t1
+        self._result = replay(self.trace, self.scene, progress=False, render_at=list(times),
+                              noise=DepthNoise() if (self.render and self.noise) else None, seed=self.seed)
+        self._frames.update(self._result.frames)
+        self.seconds_replay += _t.perf_counter() - t0
+
+    def prefetch(self, times) -> None:
+        """Replay once, rendering at ``times`` (s) when frames are rendered."""
+        self._replay(sorted(set(float(t) for t in times)) if self.render else [])
+
+    def objects(self, t: float):
+        """:class:`ObjectPoses` at t: the twin's truth, or perception of the frame rendered at t."""
+        import time as _t
+
+        import numpy as np
+
+        self.frames += 1
+        if not self.render:
+            if self._result is None:
+                self._replay([])
+            i = max(int(np.searchsorted(self.trace.time, t, side="right")) - 1, 0)
+            return self._result.object_poses(i)
+        if float(t) not in self._frames:
+            self._replay([float(t)])  # not announced: one more replay (slow, but correct)
+        from ringseg.perception import detect
+
+        t0 = _t.perf_counter()
+        det = detect(self._frames.pop(float(t)), ring_radius=self.scene.ring_radius,
+                     where=f"{self.where}: frame at {t:.3f} s")
+        self.seconds_perceive += _t.perf_counter() - t0
         return det.poses
 
     def __call__(self, t: float):
+        import time as _t
+
         from ringseg.fluents import arm_states_at, compute_fluents
 
         objects = self.objects(t)
-        import time as _t
-
         t0 = _t.perf_counter()
         out = compute_fluents(objects, arm_states_at(self.trace, t))
         self.seconds_perceive += _t.perf_counter() - t0
         return out
-
-    def close(self) -> None:
-        if self.world is not None:
-            self.world.close()
-            self.world = None
 
 
 def scene_for(path: Path):
@@ -236,7 +226,7 @@ def scene_for(path: Path):
 
 
 def _twin_source(trace: Trace, path: Path, render: bool) -> Callable:
-    return TwinReplay(trace, scene_for(path), render=render, where=str(path))
+    return TwinFluents(trace, scene_for(path), render=render, where=str(path))
 
 
 def _recorded_source(trace: Trace, path: Path) -> Callable:
