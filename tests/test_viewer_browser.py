@@ -179,3 +179,20 @@ def test_text_from_recordings_and_results_stays_text(page):
     assert s["labels"]["PSM2"] == EVIL
     assert d.find_element("css selector", "#label-PSM2 .act").text == EVIL
     assert EVIL in d.find_element("id", "gallery").get_attribute("textContent")
+
+
+def test_play_button_advances_time_at_the_chosen_speed(page):
+    import time
+
+    from selenium.webdriver.support.ui import Select
+
+    d = page["driver"]
+    d.execute_script("window.ringseg.seek(2.0)")
+    Select(d.find_element("id", "speed")).select_by_value("4")
+    d.find_element("id", "play").click()
+    time.sleep(0.5)
+    d.find_element("id", "play").click()  # pause
+    s = _state(d)
+    assert s["playing"] is False
+    assert 2.0 + 4 * 0.2 < s["t"] < 2.0 + 4 * 2.0  # 4x for ~0.5 s (headless frames are irregular)
+    Select(d.find_element("id", "speed")).select_by_value("1")

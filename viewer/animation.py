@@ -122,9 +122,7 @@ def build_tracks(motion: Motion, fps: float = MAX_FPS) -> tuple[dict, bytes]:
     for color, rows in motion.rings.items():
         add(f"ring/{color}", np.asarray(rows, dtype=float))
     buf = np.concatenate(parts).astype("<f4").tobytes() if parts else b""
-    index = {"t0": float(at[0]), "t1": float(at[-1]), "fps": float(fps), "n_frames": int(len(at)),
-             "frame_times_uniform": bool(len(at) < 2 or np.allclose(np.diff(at), 1 / fps)),
-             "tracks": tracks}
+    index = {"t0": float(at[0]), "t1": float(at[-1]), "fps": float(fps), "n_frames": int(len(at)), "tracks": tracks}
     return index, buf
 
 
