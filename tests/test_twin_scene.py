@@ -6,7 +6,6 @@ import json
 
 import numpy as np
 import pytest
-from scipy.optimize import least_squares
 
 from ringseg.errors import SceneError
 from twin import scene as sc
@@ -43,35 +42,27 @@ def test_default_is_the_papers_setup():
     assert s.camera.width == 640 and s.camera.height == 480
 
 
-def _ik_position(T_board_rcm, target):
-    """Position-only IK of the first three joints (wrist at zero) within the joint limits."""
-    local = (np.linalg.inv(T_board_rcm) @ np.append(target, 1.0))[:3]
-    best = None
-    for x0 in ([0, 0, 0.12], [0.5, 0.3, 0.15], [-0.5, -0.3, 0.15], [0.5, -0.3, 0.15], [-0.5, 0.3, 0.15]):
-        r = least_squares(lambda q3: fk(np.r_[q3, 0, 0, 0])[:3, 3] - local, x0,
-                          bounds=(JOINT_LIMITS[:3, 0], JOINT_LIMITS[:3, 1]))
-        if best is None or r.cost < best.cost:
-            best = r
-    return best.x, float(np.linalg.norm(best.fun))
-
-
 def test_each_arm_reaches_its_half_and_the_centre():
+    """Jaws pointing straight down (the grasp pose), via the analytic IK: every peg tip of the arm's half
+    (and 30 mm above it), rings lying anywhere in its half, the centre; all inside the joint limits."""
+    from twin.ik import ik
+
     s = sc.default_scene()
-    margin = 0.05  # rad (or m for insertion) inside the limits
+    margin = np.array([0.1, 0.1, 0.02, 0.1, 0.1, 0.1])  # rad, rad, m, rad, rad, rad inside the limits
     for arm in s.arms:
         side = s.arm_side(arm)
         targets = [np.zeros(3), np.array([0, 0, 0.04])]
         targets += [tip for tip in s.pegs.values() if np.sign(tip[1]) == side]
         targets += [tip + [0, 0, 0.03] for tip in s.pegs.values() if np.sign(tip[1]) == side]
-        # rings lying on the base anywhere in its half (around pegs and between them)
         for x in np.linspace(-0.08, 0.08, 5):
             for y in np.linspace(0.0, 0.06, 4):
                 targets.append(np.array([x, side * y, s.tube_radius]))
-        for t in targets:
-            q, err = _ik_position(s.board_from_rcm[arm], t)
-            assert err < 1e-4, (arm, t, err)
-            assert np.all(q > JOINT_LIMITS[:3, 0] + margin * np.array([1, 1, 0.2])), (arm, t, q)
-            assert np.all(q < JOINT_LIMITS[:3, 1] - margin * np.array([1, 1, 0.2])), (arm, t, q)
+        T = np.tile(np.eye(4), (len(targets), 1, 1))
+        T[:, :3, :3] = np.column_stack([[side, 0, 0], [0, -side, 0], [0, 0, -1.0]])
+        T[:, :3, 3] = targets
+        q = ik(np.linalg.inv(s.board_from_rcm[arm]) @ T, where=arm)
+        assert np.abs(fk(q) - np.linalg.inv(s.board_from_rcm[arm]) @ T).max() < 1e-6
+        assert np.all(q > JOINT_LIMITS[:, 0] + margin) and np.all(q < JOINT_LIMITS[:, 1] - margin), arm
 
 
 def _bad(tmp_path, mutate):

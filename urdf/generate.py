@@ -43,6 +43,10 @@ JAW_JOINTS: tuple[str, str] = ("jaw_1", "jaw_2")
 PARALLELOGRAM_OFFSET_M = 0.10
 PARALLELOGRAM_BAR_M = 0.10
 SHAFT_RADIUS_M = 0.0042  # an 8.4 mm instrument shaft
+#: Length of shaft drawn above the wrist (the real one is 0.4162 m). Drawn whole, the shaft of a retracted
+#: instrument reaches above the default camera, and PyBullet's TinyRenderer (no near-plane clipping)
+#: then rasterises it across the whole image, costing ~50 ms a frame; 0.20 m stays below the camera.
+SHAFT_DRAWN_M = 0.20
 
 
 @dataclass(frozen=True)
@@ -178,7 +182,7 @@ def psm_urdf(name: str = "psm") -> str:
     links = {"yaw_link": spine,
              "pitch_link": "",
              "insertion_link": _visual('<box size="0.02 0.02 0.06"/>', _trans(z=-0.03), "arm"),
-             "roll_link": _bar_along_z(-(DH_CLASSIC_LND[3][2] - 0.004), SHAFT_RADIUS_M, -0.004, "shaft"),
+             "roll_link": _bar_along_z(-SHAFT_DRAWN_M, SHAFT_RADIUS_M, -0.004, "shaft"),
              "wrist_pitch_link": _visual('<box size="0.006 0.006 0.008"/>', np.eye(4), "dark"),
              "wrist_yaw_link": _visual('<box size="0.005 0.005 0.004"/>', np.eye(4), "dark")}
     parent = "rcm"
