@@ -125,26 +125,39 @@ def _rays(K: CameraIntrinsics) -> np.ndarray:
     return rays
 
 
+@functools.lru_cache(maxsize=8)
+def _board_rays(K: CameraIntrinsics, pose: bytes) -> np.ndarray:
+    """(h*w, 3) the rays of :func:`_rays` rotated into the board frame by a camera pose (4x4 as bytes)."""
+    R = np.frombuffer(pose, dtype=np.float64).reshape(4, 4)[:3, :3]
+    out = _rays(K) @ R.T
+    out.setflags(write=False)
+    return out
+
+
 def frame_to_cloud(frame: RGBDFrame, stride: int = 1) -> np.ndarray:
     """(k, 6) float array: xyz in the board frame (m; the camera frame if ``board_from_camera`` is None)
     and rgb in [0, 1], one row per pixel with a valid depth (every ``stride``-th row and column)."""
     K = frame.intrinsics
-    z = np.asarray(frame.depth_m, dtype=np.float64)
+    z = np.asarray(frame.depth_m)
     if z.shape != (K.height, K.width):
         raise ParameterError("frame.depth_m", f"expected shape {(K.height, K.width)}, got {z.shape}")
+    valid = z > 0  # NaN compares False
     if stride != 1:
-        sel = np.zeros(z.shape, bool)
-        sel[::stride, ::stride] = True
-    else:
-        sel = None
-    flat = z.reshape(-1)
-    idx = np.flatnonzero((flat > 0) & np.isfinite(flat) & (True if sel is None else sel.reshape(-1)))
-    pts = _rays(K)[idx] * flat[idx, None]
+        keep = np.zeros(z.shape, bool)
+        keep[::stride, ::stride] = True
+        valid &= keep
+    idx = np.flatnonzero(valid)
+    zk = z.reshape(-1)[idx].astype(np.float64)
     T = frame.board_from_camera
-    if T is not None:
-        pts = pts @ np.asarray(T[:3, :3]).T + np.asarray(T[:3, 3])
-    rgb = frame.rgb.reshape(-1, 3)[idx].astype(np.float64) / 255.0
-    return np.hstack([pts, rgb])
+    out = np.empty((len(idx), 6))
+    if T is None:
+        np.multiply(_rays(K)[idx], zk[:, None], out=out[:, :3])
+    else:
+        T = np.ascontiguousarray(T, dtype=np.float64)
+        np.multiply(_board_rays(K, T.tobytes())[idx], zk[:, None], out=out[:, :3])
+        out[:, :3] += T[:3, 3]
+    np.multiply(frame.rgb.reshape(-1, 3)[idx], 1.0 / 255.0, out=out[:, 3:])
+    return out
 
 
 def to_open3d(cloud: np.ndarray):
