@@ -79,3 +79,17 @@ def test_dataset_plans():
     with pytest.raises(Exception, match="test-d"):
         items("test-d", 0)
     assert np.isclose(BETAS[0], 0.01) and np.isclose(BETAS[-1], 0.09)
+
+
+def test_simulate_with_camera_frames(tmp_path):
+    out = tmp_path / "cam.bag"
+    assert main(["simulate", "--scenario", "simultaneous", "--operator", "expert", "--seed", "1",
+                 "--frames-hz", "0.5", "--out", str(out)]) == 0
+    tr = read_recording(out)
+    kinds = {c.kind: c for c in tr.cameras}
+    assert {"color", "depth"} <= set(kinds)
+    times = kinds["color"].times
+    assert len(times) >= 3 and np.allclose(np.diff(times), 2.0, atol=1e-6) and times[0] == 0.0
+    rgb = kinds["color"].frame(1)
+    assert rgb.shape == (480, 640, 3) and rgb.std() > 10
+    assert main(["simulate", "--frames-hz", "500", "--out", str(tmp_path / "bad.bag")]) == 2
