@@ -65,9 +65,9 @@ def main() -> None:
             path = Path(d) / name
             tw, _ = best_of(1, lambda: write_recording(trace, path))
             size = path.stat().st_size / 1e6
-            t_ours, tr = best_of(3, lambda: read_recording(path))
+            t_ours, tr = best_of(2, lambda: read_recording(path))
             topics = set(tr.source.used_topics.values())
-            t_loop, n_msgs = best_of(3, lambda: plain_loop(path, topics))
+            t_loop, n_msgs = best_of(2, lambda: plain_loop(path, topics))
             tracemalloc.start()
             tr = read_recording(path)
             peak = tracemalloc.get_traced_memory()[1]

@@ -98,3 +98,45 @@ def test_rgbd_frame_at_names_the_missing_topic(tmp_path, example):
 
     with pytest.raises(TopicError, match="no colour image topic"):
         rgbd_frame_at(back, 1.0)
+
+
+def test_ros1_streaming_pass_matches_rosbags_on_the_real_bag():
+    from rosbags.highlevel import AnyReader
+
+    from ringseg.io.ros1scan import Ros1Bag
+
+    path = shared_path(*REAL_BAG)
+    bag = Ros1Bag(path)
+    try:
+        ours = {}
+        for cid, t, raw in bag.messages({c.id for c in bag.connections}):
+            ours.setdefault(cid, []).append((t, bytes(raw)))
+        topics = bag.topics
+    finally:
+        bag.close()
+    with AnyReader([path]) as r:
+        assert topics == {n: (i.msgtype, i.msgcount) for n, i in r.topics.items()}
+        theirs = {}
+        for c, t, raw in r.messages():
+            theirs.setdefault(c.id, []).append((t, bytes(raw)))
+    assert {k: sorted(v) for k, v in ours.items()} == {k: sorted(v) for k, v in theirs.items()}
+
+
+@pytest.mark.parametrize("compression", ["lz4", "bz2"])
+def test_compressed_ros1_bags(tmp_path, example, compression):
+    from rosbags.highlevel import AnyReader
+    from rosbags.rosbag1 import Writer
+
+    trace, _ = example
+    plain = write_recording(trace, tmp_path / "plain.bag")
+    packed = tmp_path / "packed.bag"
+    w = Writer(packed)
+    w.set_compression(getattr(Writer.CompressionFormat, compression.upper()))
+    with AnyReader([plain]) as r, w:
+        conns = {c.id: w.add_connection(c.topic, c.msgtype, msgdef=c.msgdef.data, md5sum=c.digest) for c in r.connections}
+        for c, t, raw in r.messages():
+            w.write(conns[c.id], t, raw)
+    assert packed.stat().st_size < 0.8 * plain.stat().st_size  # the chunks really are compressed
+    a, b = read_recording(plain), read_recording(packed)
+    np.testing.assert_array_equal(a.time, b.time)
+    np.testing.assert_array_equal(a.arms["PSM2"].local_orientation, b.arms["PSM2"].local_orientation)

@@ -83,3 +83,40 @@ def messages_or_error(reader: AnyReader, path: str | Path, connections: list) ->
         yield from reader.messages(connections=connections)
     except (AnyReaderError, OSError, ValueError, KeyError, EOFError) as exc:
         raise InputFileError(path, f"the recording is damaged part-way through ({type(exc).__name__}: {exc})") from None
+
+
+class _AnyReaderSource:
+    """The reading-pass interface of :class:`~ringseg.io.ros1scan.Ros1Bag`, over a rosbags AnyReader (ROS 2)."""
+
+    def __init__(self, reader: AnyReader, path: Path):
+        self._reader, self.path = reader, path
+        self.ros1 = not reader.is2
+        self.typestore = reader.typestore
+        self.connections = reader.connections
+        self.topics = {name: (str(info.msgtype), int(info.msgcount)) for name, info in reader.topics.items()}
+
+    def deserialize(self, raw: bytes, msgtype: str):
+        r = self._reader
+        return r.typestore.deserialize_ros1(raw, msgtype) if self.ros1 else r.typestore.deserialize_cdr(raw, msgtype)
+
+    def messages(self, ids: set[int]) -> Iterator[tuple[int, int, bytes]]:
+        conns = [c for c in self._reader.connections if c.id in ids]
+        for conn, logtime, raw in messages_or_error(self._reader, self.path, conns):
+            yield conn.id, logtime, raw
+
+
+@contextlib.contextmanager
+def open_source(path: str | Path) -> Iterator:
+    """The recording opened for one reading pass: ROS 1 through the streaming scanner, ROS 2 through rosbags."""
+    from ringseg.io.ros1scan import Ros1Bag
+
+    p = Path(path)
+    if detect_format(p) == "ros1":
+        bag = Ros1Bag(p)
+        try:
+            yield bag
+        finally:
+            bag.close()
+    else:
+        with open_bag(p) as reader:
+            yield _AnyReaderSource(reader, p)

@@ -55,7 +55,11 @@ class CameraIndexer:
             warnings.append(f"{self.topic}: camera topic holds no messages, ignored")
             return None
         stamps, logs = np.array(self.stamps, np.int64), np.array(self.logs, np.int64)
-        rank = np.arange(len(logs)) - np.searchsorted(logs, logs, side="left")  # among equal log times
+        # rank among messages with the same log time, in the order rosbags yields them (time, then file order)
+        by_log = np.argsort(logs, kind="stable")
+        sorted_logs = logs[by_log]
+        rank = np.empty(len(logs), np.int64)
+        rank[by_log] = np.arange(len(logs)) - np.searchsorted(sorted_logs, sorted_logs, side="left")
         order, w = clean_order(self.topic, stamps) if len(stamps) > 1 else (np.arange(1), [])
         warnings.extend(w)
         loader = _Loader(str(path), self.topic, logs[order], rank[order], self.kind())

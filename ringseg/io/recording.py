@@ -8,13 +8,14 @@ header stamp. Samples with no message within ``gap_threshold_s`` on some topic a
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from ringseg.errors import ParameterError, TopicError
-from ringseg.io.bags import detect_format, messages_or_error, open_bag
+from ringseg.io.bags import detect_format, open_source
 from ringseg.io.cameras import CameraIndexer
 from ringseg.io.decode import TopicDecoder
 from ringseg.io.pairing import clean_order, find_gaps, median_rate_hz, nearest, seconds
@@ -54,37 +55,32 @@ def read_recording(path: str | Path, *, source: str = "measured", topic_map: Map
 
 def _read_bag(path: Path, fmt: str, source: str, topic_map: Mapping[str, str] | None, drop_nonfinite: bool,
               gap_threshold_s: float) -> Trace:
-    with open_bag(path) as reader:
-        infos = reader.topics
-        topics = {name: str(info.msgtype) for name, info in infos.items()}
-        counts = {name: (str(info.msgtype), int(info.msgcount)) for name, info in infos.items()}
-        roles = assign_roles(str(path), topics, source, topic_map)
-        ros1 = not reader.is2
-        deser = reader._deser_ros1 if ros1 else reader._deser_ros2
+    with open_source(path) as bag:
+        counts = bag.topics
+        roles = assign_roles(str(path), {t: ty for t, (ty, _) in counts.items()}, source, topic_map)
         used = {t for r in roles.values() for t in r.values()}
-        handlers: dict[int, object] = {}
         decoders: dict[str, TopicDecoder] = {}
         indexers: dict[str, CameraIndexer] = {}
-        for conn in reader.connections:
+        kin: dict[int, Callable] = {}
+        cam: dict[int, Callable] = {}
+        for conn in bag.connections:
             mt = conn.msgtype
 
-            def des(raw: bytes, _mt: str = mt):
-                return deser(raw, _mt)
+            def des(raw: bytes, _mt: str = mt) -> Any:
+                return bag.deserialize(raw, _mt)
 
             if conn.topic in used:
-                handlers[conn.id] = decoders.setdefault(conn.topic, TopicDecoder(conn.topic, mt, reader.typestore,
-                                                                                 des, ros1))
+                d = decoders.setdefault(conn.topic, TopicDecoder(conn.topic, mt, bag.typestore, des, bag.ros1))
+                kin[conn.id] = d.add
             elif mt in CAMERA_TYPES:
-                handlers[conn.id] = indexers.setdefault(conn.topic, CameraIndexer(conn.topic, mt, des, ros1))
-        conns = [c for c in reader.connections if c.id in handlers]
-        kin = {cid: h.add for cid, h in handlers.items() if isinstance(h, TopicDecoder)}
-        cam = {cid: h.add for cid, h in handlers.items() if isinstance(h, CameraIndexer)}
-        for conn, logtime, raw in messages_or_error(reader, path, conns):
-            add = kin.get(conn.id)
+                ix = indexers.setdefault(conn.topic, CameraIndexer(conn.topic, mt, des, bag.ros1))
+                cam[conn.id] = ix.add
+        for cid, logtime, raw in bag.messages(set(kin) | set(cam)):
+            add = kin.get(cid)
             if add is not None:
                 add(raw)
             else:
-                cam[conn.id](raw, logtime)
+                cam[cid](raw, logtime)
         for d in decoders.values():
             d.finish()
     return _assemble(path, fmt, counts, roles, decoders, indexers, drop_nonfinite, gap_threshold_s)
@@ -164,8 +160,8 @@ def _assemble(path: Path, fmt: str, counts: dict, roles: dict[str, dict[str, str
     def column(topic: str, cols: list[int] | np.ndarray | None = None) -> np.ndarray:
         """The topic's values on the kept rows of the time base (paired by nearest stamp)."""
         idx = index[topic]
-        v = values[topic][rows if idx is None else idx[rows]]
-        return v if cols is None else np.ascontiguousarray(v[:, cols])
+        sel = rows if idx is None else idx[rows]
+        return values[topic][sel] if cols is None else values[topic][sel[:, None], np.asarray(cols)[None, :]]
 
     arms: dict[str, ArmTrace] = {}
     missing: list[str] = []
@@ -188,11 +184,13 @@ def _assemble(path: Path, fmt: str, counts: dict, roles: dict[str, dict[str, str
         if "jaw" in r:
             jaw = column(r["jaw"], [_jaw_column(decoders[r["jaw"]])])[:, 0]
         if "cp" in r:
-            pose = column(r["cp"])
-            pos, ori = pose[:, :3].copy(), continuous_quaternions(pose[:, 3:])
+            pos, ori = column(r["cp"], [0, 1, 2]), continuous_quaternions(column(r["cp"], [3, 4, 5, 6]))
         if "local_cp" in r:
-            pose = column(r["local_cp"])
-            lpos, lori = pose[:, :3].copy(), continuous_quaternions(pose[:, 3:])
+            lpos = column(r["local_cp"], [0, 1, 2])
+            lori = continuous_quaternions(column(r["local_cp"], [3, 4, 5, 6]))
+        for topic in r.values():  # free each topic's decoded values once its arm is built (peak memory)
+            values.pop(topic, None)
+            decoders[topic].values = None
         arms[arm] = ArmTrace(arm, joints=joints, jaw=jaw, position=pos, orientation=ori, local_position=lpos,
                              local_orientation=lori, joint_names_recorded=recorded)
         missing.extend(f"{arm}: {what}" for what, ok in (("joints", joints is not None), ("jaw", jaw is not None),
