@@ -16,7 +16,7 @@ import cv2
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from ringseg.errors import ParameterError
+from ringseg.errors import InputFileError, ParameterError
 from ringseg.model import COLORS, ObjectPoses, RGBDFrame
 from ringseg.perception.cloud import backproject, check_cloud, check_frame
 from ringseg.perception.colour import DEFAULT_HSV_RANGES, HSVBox, check_ranges, color_mask, to_hsv
@@ -219,13 +219,12 @@ def detect(frame: RGBDFrame, *, ring_radius: float, config: PerceptionConfig | N
     cfg = config or PerceptionConfig()
     _check_config(cfg, ring_radius)
     check_frame(frame, where)
-    depth_ok = np.isfinite(frame.depth_m) & (frame.depth_m > 0)
-    if not depth_ok.any():
-        from ringseg.errors import InputFileError
+    depth = frame.depth_m
+    if not np.nanmax(depth, initial=0.0) > 0:  # all zero, NaN or negative (NaN > 0 is False)
         raise InputFileError(where, "the depth image has no valid value (all zero or NaN)")
     s = cfg.stride
     hsv = to_hsv(frame.rgb[::s, ::s]) if s > 1 else to_hsv(frame.rgb)
-    ok_s = depth_ok[::s, ::s]
+    ok_s = depth[::s, ::s] > 0  # NaN compares False
     by_colour: dict[str, np.ndarray] = {}
     pixels: dict[str, int] = {}
     for colour in (*COLORS, "grey"):
@@ -239,7 +238,7 @@ def detect(frame: RGBDFrame, *, ring_radius: float, config: PerceptionConfig | N
     if cfg.detect_base:
         b = cfg.board_stride
         hb = to_hsv(frame.rgb[::b, ::b])
-        mb = color_mask(hb, list(cfg.hsv_ranges["board"])) & depth_ok[::b, ::b]
+        mb = color_mask(hb, list(cfg.hsv_ranges["board"])) & (depth[::b, ::b] > 0)
         rows, cols = _clean_mask(mb, 20)
         if len(rows):
             clipped = bool(rows.min() == 0 or cols.min() == 0 or rows.max() == mb.shape[0] - 1

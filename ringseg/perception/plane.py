@@ -23,16 +23,18 @@ class PlaneFit:
         return float(np.arccos(np.clip(self.normal[2], -1.0, 1.0)))
 
 
-def fit_plane(points: np.ndarray, threshold: float = 0.002, iterations: int = 64,
+def fit_plane(points: np.ndarray, threshold: float = 0.002, iterations: int = 48, max_score_points: int = 800,
               rng: np.random.Generator | None = None) -> PlaneFit | None:
-    """RANSAC plane through (n, 3) points (m): ``iterations`` 3-point hypotheses scored at once, the
-    best refined by least squares on its inliers. None when fewer than 3 points."""
+    """RANSAC plane through (n, 3) points (m): ``iterations`` 3-point hypotheses scored at once on at
+    most ``max_score_points`` of the points, the best refined by least squares on its inliers.
+    None when fewer than 3 points."""
     pts = np.asarray(points, dtype=float)
     if len(pts) < 3:
         return None
     rng = rng or np.random.default_rng(0)
-    idx = rng.integers(0, len(pts), size=(iterations, 3))
-    a, b, c = pts[idx[:, 0]], pts[idx[:, 1]], pts[idx[:, 2]]
+    sub = pts if len(pts) <= max_score_points else pts[rng.choice(len(pts), max_score_points, replace=False)]
+    idx = rng.integers(0, len(sub), size=(iterations, 3))
+    a, b, c = sub[idx[:, 0]], sub[idx[:, 1]], sub[idx[:, 2]]
     n = np.cross(b - a, c - a)
     norm = np.linalg.norm(n, axis=1)
     ok = norm > 1e-12
@@ -40,7 +42,7 @@ def fit_plane(points: np.ndarray, threshold: float = 0.002, iterations: int = 64
         return None
     n = n[ok] / norm[ok, None]
     d = np.einsum("ij,ij->i", n, a[ok])
-    counts = (np.abs(pts @ n.T - d) < threshold).sum(axis=0)
+    counts = (np.abs(sub @ n.T - d) < threshold).sum(axis=0)
     best = int(np.argmax(counts))
     inl = np.abs(pts @ n[best] - d[best]) < threshold
     q = pts[inl]

@@ -75,7 +75,7 @@ def _tangents(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def refine_circle(points: np.ndarray, centre: np.ndarray, normal: np.ndarray, radius: float,
-                  tube_radius: float, huber: float, iterations: int = 8,
+                  tube_radius: float, huber: float, iterations: int = 4,
                   fit_tube: bool = False, viewpoint: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, float]:
     """Robust (Huber-weighted) Gauss-Newton fit of a circle's centre (3,) and unit normal (3,) to
     points on the surface of a torus (residual: distance to the circle - tube radius), with an
@@ -121,7 +121,7 @@ def refine_circle(points: np.ndarray, centre: np.ndarray, normal: np.ndarray, ra
             hit = (disc >= 0) & (b < 0)
             cos = np.maximum(-b / D, 0.2)
             r = np.where(hit, -b - np.sqrt(np.maximum(disc, 0.0)), r)  # signed like D - rt
-            J[hit, :5] /= cos[hit, None]
+            J[:, :5] *= np.where(hit, 1.0 / cos, 1.0)[:, None]
         w = np.where(np.abs(r) <= huber, 1.0, huber / np.maximum(np.abs(r), 1e-12))
         Jw = J * w[:, None]
         try:
@@ -133,7 +133,7 @@ def refine_circle(points: np.ndarray, centre: np.ndarray, normal: np.ndarray, ra
         n /= np.linalg.norm(n)
         if fit_tube:
             rt = float(np.clip(rt + step[5], 0.25 * tube_radius, 4.0 * tube_radius))
-        if abs(step).max() < 2e-6:
+        if abs(step[:3]).max() < 5e-6 and abs(step[3:5]).max() < 5e-4:
             break
     return c, (n if n[2] >= 0 else -n), rt
 
@@ -183,38 +183,28 @@ def _subset(n: int, k: int, rng: np.random.Generator) -> np.ndarray:
     return np.arange(n) if n <= k else np.sort(rng.choice(n, size=k, replace=False))
 
 
-def fit_ring(points: np.ndarray, ring_radius: float, tube_radius: float, *, iterations: int = 48,
+def fit_ring(points: np.ndarray, ring_radius: float, tube_radius: float, *, iterations: int = 32,
              tolerance: float = 0.0015, min_points: int = 25, min_coverage: float = 0.3,
-             max_rms: float = 0.0012, max_score_points: int = 200, viewpoint: np.ndarray | None = None,
+             max_rms: float = 0.0012, max_score_points: int = 160, viewpoint: np.ndarray | None = None,
              rng: np.random.Generator | None = None) -> tuple[RingFit | None, str]:
     """Find one ring in (N, 3) points: (fit, "") or (None, why not).
 
-    RANSAC: ``iterations`` circles through 3 random points, kept if their radius is within a tube
-    radius of ``ring_radius``; each scored by the points within ``tube_radius + tolerance`` of the
+    RANSAC: ``iterations`` circles through 3 random points, kept if their radius is within a
+    tube radius of ``ring_radius``; each scored by the points within ``tube_radius + tolerance`` of the
     circle of radius ``ring_radius`` (same centre and normal). The best is refined by robust least
-    squares of (distance to the circle - tube radius) over centre and normal.
+    squares (:func:`refine_circle`) over centre and normal. Either way the ring must then cover
+    ``min_coverage`` of its circle and fit within ``max_rms``.
     """
     n = len(points)
     if n < min_points:
         return None, f"too few points ({n} < {min_points})"
     rng = rng or np.random.default_rng(0)
-    idx = rng.integers(0, n, size=(iterations, 3))
-    centre, normal, radius = circles_through(points[idx[:, 0]], points[idx[:, 1]], points[idx[:, 2]])
-    ok = np.isfinite(radius) & (np.abs(radius - ring_radius) < 1.5 * tube_radius + tolerance)
-    if not np.any(ok):
-        return None, "no circle of the ring's radius through the points"
-    centre, normal = centre[ok], normal[ok]
-    score_on = points[_subset(n, max_score_points, rng)]
-    d = torus_distance(score_on, centre, normal, ring_radius)
-    counts = (np.abs(d - tube_radius) < tube_radius + tolerance).sum(axis=1)
-    best = int(np.argmax(counts))
-    inl = np.abs(torus_distance(points, centre[best], normal[best], ring_radius) - tube_radius) < tube_radius + tolerance
-    if inl.sum() < min_points:
-        return None, f"too few points on a ring ({int(inl.sum())} < {min_points})"
-    q = points[inl]
-    q = q[_subset(len(q), max_score_points, rng)]
-    c, nrm, rt = _best_of(q, [_plane_circle(q), (centre[best], normal[best])], ring_radius, tube_radius,
-                      tolerance / 2, tolerance, viewpoint=viewpoint)
+    sub = points[_subset(n, max_score_points, rng)]
+    fitted, why = _fit_ring_ransac(points, sub, ring_radius, tube_radius, tolerance, min_points, iterations,
+                                   viewpoint, rng)
+    if fitted is None:
+        return None, why
+    c, nrm, rt = fitted
     r_all = torus_distance(points, c, nrm, ring_radius) - rt
     inl = np.abs(r_all) < tolerance
     if inl.sum() < min_points:
@@ -229,6 +219,38 @@ def fit_ring(points: np.ndarray, ring_radius: float, tube_radius: float, *, iter
     return RingFit(centre=c, normal=nrm, inliers=inl, rms=rms, coverage=cov, confidence=conf), ""
 
 
+def _start_below(c0: np.ndarray, n0: np.ndarray, tube_radius: float, viewpoint: np.ndarray | None) -> np.ndarray:
+    """A circle centre guess moved from the visible points' plane to the tube's centre line: the
+    camera sees the near half of the tube, on average (pi/4) rt (times the view's obliquity) nearer."""
+    if viewpoint is None:
+        return c0
+    v = np.asarray(viewpoint, float) - c0
+    along = float(n0 @ v) / float(np.linalg.norm(v))
+    return c0 - (np.pi / 4) * tube_radius * along * n0
+
+
+def _fit_ring_ransac(points: np.ndarray, sub: np.ndarray, radius: float, tube_radius: float, tolerance: float,
+                     min_points: int, iterations: int, viewpoint: np.ndarray | None,
+                     rng: np.random.Generator) -> tuple[tuple | None, str]:
+    n = len(points)
+    idx = rng.integers(0, n, size=(iterations, 3))
+    centre, normal, rad = circles_through(points[idx[:, 0]], points[idx[:, 1]], points[idx[:, 2]])
+    ok = np.isfinite(rad) & (np.abs(rad - radius) < 1.5 * tube_radius + tolerance)
+    if not np.any(ok):
+        return None, "no circle of the ring's radius through the points"
+    centre, normal = centre[ok], normal[ok]
+    d = torus_distance(sub, centre, normal, radius)
+    best = int(np.argmax((np.abs(d - tube_radius) < tube_radius + tolerance).sum(axis=1)))
+    inl = np.abs(torus_distance(points, centre[best], normal[best], radius) - tube_radius) < tube_radius + tolerance
+    if inl.sum() < min_points:
+        return None, f"too few points on a ring ({int(inl.sum())} < {min_points})"
+    q = points[inl]
+    q = q[_subset(len(q), len(sub), rng)]
+    c0, n0 = _plane_circle(q)
+    return _best_of(q, [(_start_below(c0, n0, tube_radius, viewpoint), n0), (centre[best], normal[best])], radius, tube_radius,
+                    tolerance / 2, tolerance, viewpoint=viewpoint), ""
+
+
 def _contiguous_top(z: np.ndarray, gap: float) -> float:
     """Top of the run of z values that starts at the lowest and has no gap larger than ``gap``."""
     zs = np.sort(z)
@@ -236,7 +258,7 @@ def _contiguous_top(z: np.ndarray, gap: float) -> float:
     return float(zs[breaks[0]] if len(breaks) else zs[-1])
 
 
-def _top_mode(z: np.ndarray, start: float, bandwidth: float, iterations: int = 10) -> float:
+def _top_mode(z: np.ndarray, start: float, bandwidth: float, iterations: int = 8) -> float:
     """Mean-shift (Gaussian kernel) from ``start`` down to the density mode of the flat top face."""
     m = start
     for _ in range(iterations):
@@ -244,7 +266,7 @@ def _top_mode(z: np.ndarray, start: float, bandwidth: float, iterations: int = 1
         if w.sum() < 1e-9:
             break
         m_new = float(w @ z / w.sum())
-        if abs(m_new - m) < 1e-6:
+        if abs(m_new - m) < 2e-5:
             return m_new
         m = m_new
     return m
@@ -349,7 +371,7 @@ def _peg_at(points: np.ndarray, a: np.ndarray, peg_radius: float, search_radius:
         z_tip = _top_mode(q[q[:, 2] <= z_top + 1e-9, 2], z_top, top_band)
     core_r2 = (peg_radius + core_margin) ** 2
     rms, n_top = 0.0, 0
-    for _ in range(2):
+    for it in range(2):
         top = near & (np.abs(z - z_tip) < 2 * top_band)
         n_top = int(top.sum())
         a_top = xy[top].mean(axis=0) if n_top >= min_top_points else None
@@ -378,6 +400,8 @@ def _peg_at(points: np.ndarray, a: np.ndarray, peg_radius: float, search_radius:
             return None, "no points on the refined axis"
         z_tip = _top_mode(zc, z_tip, top_band)
         near = d2 < search_radius ** 2
+        if n_side < 8:
+            break  # the top face alone placed the axis: a second pass changes nothing
     top = core & (np.abs(z - z_tip) < 2 * top_band)
     n_top = int(top.sum())
     inl = core & (z <= z_tip + 2 * top_band)
