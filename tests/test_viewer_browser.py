@@ -189,10 +189,15 @@ def test_play_button_advances_time_at_the_chosen_speed(page):
     d = page["driver"]
     d.execute_script("window.ringseg.seek(2.0)")
     Select(d.find_element("id", "speed")).select_by_value("4")
-    d.find_element("id", "play").click()
+    # the buttons are clicked from the page's own script and timed with its clock (a WebDriver click
+    # can take seconds to return while the page keeps animating)
+    p0 = d.execute_script("const p = performance.now(); document.getElementById('play').click(); return p")
     time.sleep(0.5)
-    d.find_element("id", "play").click()  # pause
+    p1 = d.execute_script("document.getElementById('play').click(); return performance.now()")
     s = _state(d)
     assert s["playing"] is False
-    assert 2.0 + 4 * 0.2 < s["t"] < 2.0 + 4 * 2.0  # 4x for ~0.5 s (headless frames are irregular)
+    elapsed = (p1 - p0) / 1000
+    # 4x: more than twice real time (1x could not), never more than 4x (the first frame after Play only
+    # starts the clock; software-rendered frames are slow)
+    assert 2 * elapsed < s["t"] - 2.0 <= 4 * elapsed + 1e-6, (s["t"], elapsed)
     Select(d.find_element("id", "speed")).select_by_value("1")

@@ -195,7 +195,7 @@
   let last = null;
   function tick(now) {
     if (playing && last !== null) {
-      let next = t + speed * (now - last) / 1000;
+      let next = t + speed * Math.min(0.25, (now - last) / 1000);  // a stalled tab does not jump ahead
       if (playlist) {
         const cur = playlist.items[playlist.i];
         if (next >= cur.end) {
@@ -211,6 +211,7 @@
     requestAnimationFrame(tick);
   }
   function setPlaying(p) {
+    if (p && !playing) last = null;  // the clock starts at the next frame
     playing = p;
     $("play").textContent = p ? "Pause" : "Play";
     if (!p) writeState();
