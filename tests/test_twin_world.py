@@ -174,3 +174,22 @@ def test_closed_jaw_does_not_grab_and_hand_over_moves_the_ring(scene):
         assert w.ring_states()["red"][1] == "held:PSM2"
         _go(w, "PSM1", mid, 1.0)  # PSM1 opens: nothing falls
         assert w.ring_states()["red"][1] == "held:PSM2"
+
+
+def test_fast_path_draws_jaws_and_mimics_when_rendering(scene):
+    from twin import robot as rb
+
+    with World(scene) as w:
+        r = w.robot("PSM1")
+        q = np.array([0.1, 0.3, 0.1, 0.2, 0.1, -0.1])
+        idx, vals = rb.joint_table(r, q[None], None, dh_only=True)
+        w.set_arm_prepared("PSM1", q, 0.9, idx, vals[0, :, None].tolist(), 0)
+        assert np.abs(w.jaw_pivot_pose("PSM1") - scene.board_from_rcm["PSM1"] @ fk(q)).max() < 1e-6
+
+        def state(name):
+            return pb.getJointState(r.body, r.joints[name], physicsClientId=w.client)[0]
+
+        assert state("jaw_1") == 0.0 and state("pitch_back") == 0.0  # not drawn yet
+        w.render()
+        assert state("jaw_1") == pytest.approx(0.45) and state("jaw_2") == pytest.approx(-0.45)
+        assert state("pitch_back") == pytest.approx(0.3) and state("pitch_top") == pytest.approx(-0.3)

@@ -96,7 +96,7 @@ def replay(trace: Trace, scene: Scene, *, progress: bool = True, render_at: Sequ
         if not np.all(np.isfinite(joints[a])):
             bad = int(np.argwhere(~np.isfinite(joints[a]))[0, 0])
             raise ParameterError(f"{trace.source.path}: {a} joints", f"expected finite joint values, sample {bad} is not")
-    pivot_raw = {a: np.empty((n, 7)) for a in arms}
+    pivot_list: dict[str, list] = {a: [] for a in arms}
     bad_rows = {a: (joints[a] < JOINT_LIMITS[:, 0]) | (joints[a] > JOINT_LIMITS[:, 1]) for a in arms}
     violations = {a: int(bad_rows[a].any(axis=1).sum()) for a in arms}
     ring_pos: dict[str, np.ndarray] = {}
@@ -107,9 +107,9 @@ def replay(trace: Trace, scene: Scene, *, progress: bool = True, render_at: Sequ
     with World(scene) as world:
         for a in missing:
             world.set_arm(a, np.zeros(6), None)
-        tables = {a: rb.joint_table(world.robots[a], joints[a], jaws[a]) for a in arms}
+        tables = {a: rb.joint_table(world.robots[a], joints[a], jaws[a], dh_only=True) for a in arms}
         indices = {a: tables[a][0] for a in arms}
-        values = {a: tables[a][1][:, :, None].tolist() for a in arms}
+        values = {a: tables[a][1][:, :, None].tolist() for a in arms}  # as resetJointStatesMultiDof takes them
         n_bad = {a: bad_rows[a].sum(axis=1).tolist() for a in arms}
         jaw_list = {a: (None if jaws[a] is None else jaws[a].tolist()) for a in arms}
         dts = np.diff(np.asarray(t, float), prepend=float(t[0])).tolist()
@@ -121,7 +121,7 @@ def replay(trace: Trace, scene: Scene, *, progress: bool = True, render_at: Sequ
             world.step(dts[i])
             for a in arms:
                 pos, quat = world.jaw_pivot_raw(a)
-                pivot_raw[a][i] = pos + quat
+                pivot_list[a].append(pos + quat)
             if world.ring_version != version:
                 version = world.ring_version
                 snap.append(world.ring_arrays())
@@ -136,6 +136,7 @@ def replay(trace: Trace, scene: Scene, *, progress: bool = True, render_at: Sequ
         names = [s[c][2] for s in snap]
         status[c] = [names[r] for r in rows]
     rings = {c: np.hstack([p[:, :3], continuous_quaternions(p[:, 3:])]) for c, p in ring_pos.items()}
+    pivot_raw = {a: np.asarray(p, dtype=float).reshape(n, 7) for a, p in pivot_list.items()}
     pivots = {a: pose_matrix(p[:, :3], p[:, 3:]) for a, p in pivot_raw.items()}
     return ReplayResult(time=np.asarray(t, float), rings=rings, ring_status=status, jaw_pivot=pivots,
                         limit_violations=violations, missing_arms=missing, ignored_arms=ignored, frames=frames,

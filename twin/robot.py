@@ -128,14 +128,17 @@ def set_joints(robot: LoadedRobot, q: np.ndarray, jaw: float | None, clamp: bool
     return count_violations(q)
 
 
-def joint_table(robot: LoadedRobot, Q: np.ndarray, jaws: np.ndarray | None) -> tuple[list[int], np.ndarray]:
-    """Vectorised :func:`joint_targets` (unclamped) for (n, 6) joints and (n,) jaws: indices and (n, k) values."""
+def joint_table(robot: LoadedRobot, Q: np.ndarray, jaws: np.ndarray | None,
+                dh_only: bool = False) -> tuple[list[int], np.ndarray]:
+    """Vectorised :func:`joint_targets` (unclamped) for (n, 6) joints and (n,) jaws: indices and (n, k)
+    values; ``dh_only`` keeps the six DH joints (all the jaw-pivot pose depends on)."""
     Q = np.asarray(Q, dtype=float)
-    theta = np.zeros(len(Q)) if jaws is None else np.clip(np.nan_to_num(jaws, nan=0.0), 0.0, JAW_LIMITS[1])
     cols = {n: Q[:, j] for j, n in enumerate(JOINT_NAMES)}
-    cols[JAW_JOINTS[0]] = theta / 2
-    for joint, source, mult in robot.mimics:
-        cols[joint] = mult * cols[source]
+    if not dh_only:
+        theta = np.zeros(len(Q)) if jaws is None else np.clip(np.nan_to_num(jaws, nan=0.0), 0.0, JAW_LIMITS[1])
+        cols[JAW_JOINTS[0]] = theta / 2
+        for joint, source, mult in robot.mimics:
+            cols[joint] = mult * cols[source]
     return [robot.joints[n] for n in cols], np.column_stack(list(cols.values()))
 
 

@@ -19,7 +19,7 @@ import numpy as np
 import pybullet as pb
 
 from ringseg.errors import MissingArmError, ParameterError
-from ringseg.model import COLORS, JAW_CLOSED_RAD, ObjectPoses, RGBDFrame
+from ringseg.model import COLORS, JAW_CLOSED_RAD, JOINT_NAMES, ObjectPoses, RGBDFrame
 from ringseg.rotations import quat_from_matrix
 from twin import robot as rb
 from twin.scene import Scene
@@ -108,6 +108,7 @@ class World:
             self.names[body] = f"ring:{color}"
         self._q: dict[str, np.ndarray] = {a: np.zeros(6) for a in self.robots}
         self._violating: dict[str, bool] = {a: False for a in self.robots}
+        self._drawn: dict[str, bool] = {a: True for a in self.robots}  # jaws and mimics match q
         self._pivot: dict[str, tuple | None] = {a: None for a in self.robots}
         self._ring_cache: dict[int, tuple] = {}
         self._jaw: dict[str, float | None] = {a: None for a in self.robots}
@@ -147,6 +148,7 @@ class World:
         r = self.robot(arm)
         n = rb.set_joints(r, q, jaw)
         self._arm_was_set(arm, np.array(q, dtype=float), jaw, n)
+        self._drawn[arm] = True
         return n
 
     def _arm_was_set(self, arm: str, q: np.ndarray, jaw: float | None, n_violations: int) -> None:
@@ -158,9 +160,11 @@ class World:
     def set_arm_prepared(self, arm: str, q: np.ndarray, jaw: float | None, indices: list[int],
                          values: list[list[float]], n_violations: int) -> None:
         """:meth:`set_arm` with the PyBullet joint values already made by :func:`twin.robot.joint_table`
-        (the replay's fast path; ``values`` as ``resetJointStatesMultiDof`` takes them)."""
+        (the replay's fast path; ``values`` as ``resetJointStatesMultiDof`` takes them). With the six DH
+        joints only, the jaws and parallelogram are brought up to date when the world is rendered."""
         pb.resetJointStatesMultiDof(self.robots[arm].body, indices, values, physicsClientId=self.client)
         self._arm_was_set(arm, q, jaw, n_violations)
+        self._drawn[arm] = len(indices) > len(JOINT_NAMES)  # more than the DH joints: jaws and mimics too
 
     def drawn_joints(self, arm: str) -> np.ndarray:
         """(6,) the joints as drawn: the last ``q`` given, clamped to the limits."""
@@ -334,6 +338,10 @@ class World:
         :class:`twin.camera.DepthNoise` (None: exact depth), seeded by ``seed``."""
         from twin import camera
 
+        for a, drawn in self._drawn.items():
+            if not drawn:
+                rb.set_joints(self.robots[a], self._q[a], self._jaw[a])
+                self._drawn[a] = True
         clamped = [a for a, bad in self._violating.items() if bad]
         for a in clamped:
             rb.set_joints(self.robots[a], self._q[a], self._jaw[a], clamp=True)
