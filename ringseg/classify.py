@@ -97,10 +97,16 @@ class PrototypeClassifier:
         short_classes: classes whose seeds are compared on the short distance.
         prune_below_mean: drop from a retrieved list the members farther than the list's mean
             distance (the authors' later code); off by default.
+        split_by: ``"segment"``: a short segment (``short`` in :meth:`fit`) is compared with the
+            short classes' seeds on [f2, f3], a long one with the long classes' seeds on the mixed
+            distance; ``"seed"``: every segment is compared with every seed, on [f2, f3] for the
+            seeds of short classes and on the mixed distance for the others (no segment split).
     """
 
     def __init__(self, k: int | None = None, features: str = "f1f2f3",
-                 short_classes: Sequence[str] = tuple(sorted(SHORT_ACTIONS)), prune_below_mean: bool = False):
+                 short_classes: Sequence[str] = tuple(sorted(SHORT_ACTIONS)), prune_below_mean: bool = False,
+                 split_by: str = "segment"):
+        self.split_by = split_by
         self.k = k
         self.features = features
         self.short_classes = short_classes
@@ -122,12 +128,15 @@ class PrototypeClassifier:
         d_long, d_short = distances.of_kind(long_kind), distances.of_kind(short_kind)
         labels = np.empty(n, dtype=object)
         dist = np.zeros(n)
+        by_seed = np.where(is_short_class[None, :], d_short[:, seed_idx], d_long[:, seed_idx])  # (n, seeds)
         for i in range(n):
-            group = is_short_class == bool(short[i])
-            if self.features == "f1" or not group.any():
-                group = np.ones(len(classes), dtype=bool)
-            d = (d_short if short[i] else d_long)[i, seed_idx]
-            d = np.where(group, d, np.inf)
+            if self.split_by == "seed" and self.features != "f1":
+                d = by_seed[i]
+            else:
+                group = is_short_class == bool(short[i])
+                if self.features == "f1" or not group.any():
+                    group = np.ones(len(classes), dtype=bool)
+                d = np.where(group, (d_short if short[i] else d_long)[i, seed_idx], np.inf)
             j = int(np.argmin(d))
             labels[i], dist[i] = classes[j], d[j]
         self.classes_ = classes

@@ -40,14 +40,16 @@ class FeatureParams:
         degree: polynomial degree of f1 (paper: 5, giving 6 coefficients per feature).
         f3_tolerance: a feature "changes" over a segment when |end - start| exceeds this fraction of
             its range over the trace (paper silent; 0.05).
-        f2_slots: ``"count"`` (the paper's rule, see the module doc) or ``"acting"``: slot 1 is the
-            arm that moves in the segment (as in f1; PSM order when both or neither move), slot 2
-            the other, so "the acting arm holds a ring" differs from "the other arm does".
+        f2_slots: ``"acting"`` (default) or ``"count"`` (the paper's sentence read literally, see the
+            module doc). ``"acting"``: slot 1 is the arm that moves in the segment (the same order
+            as f1; PSM order when both or neither move), slot 2 the other, so "the acting arm holds
+            a ring" differs from "the other arm does". The authors' pre-cut segments do not say
+            which PSM their first slot is, so they use ``"count"``.
     """
 
     degree: int = 5
     f3_tolerance: float = 0.05
-    f2_slots: str = "count"
+    f2_slots: str = "acting"
 
     def check(self) -> None:
         if not 0 <= self.degree <= 10:

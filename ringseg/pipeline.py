@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import time as _time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -42,10 +42,15 @@ class IdentifyParams:
         mode: ``"prototype"`` or ``"unsupervised"``.
         segmentation: Algorithm 1's parameters.
         features: f1/f3 parameters.
-        split: the label-free short/long split: ``"extent"`` (default: two groups by Otsu's rule on
-            the log of how far the tool travels, :attr:`SegmentFeatures.extent`; durations where
-            positions are unknown), ``"otsu"`` (the same on durations), a duration threshold in s,
-            or ``"none"``. Segments in which no arm moves are short in every case but ``"none"``.
+        split: which distance a segment is classified on, decided without labels: ``"auto"``
+            (default): ``"seed"`` for segments found by Algorithm 1, ``"otsu"`` for the authors'
+            pre-cut segments; ``"seed"`` (prototype mode): every segment is compared with every seed,
+            on [f2, f3] for short actions' seeds and on the mixed distance for the others; a
+            segment split: ``"extent"`` (two groups by Otsu's rule on the log of how far the tool
+            travels, durations where positions are unknown), ``"otsu"`` (the same on durations), a
+            duration threshold in s, or ``"none"``. Unsupervised mode needs a segment split and
+            uses ``"extent"`` for ``"auto"``/``"seed"``. Segments in which no arm moves are short in
+            every split but ``"none"``.
         reference: index of the reference execution (prototype mode's seeds).
         n_clusters_long, n_clusters_short: unsupervised mode's clusters (ring transfer: 3 + 3).
         linkage: unsupervised mode's linkage.
@@ -56,7 +61,7 @@ class IdentifyParams:
     mode: str = "prototype"
     segmentation: SegmentationParams = field(default_factory=SegmentationParams)
     features: FeatureParams = field(default_factory=FeatureParams)
-    split: str | float = "extent"
+    split: str | float = "auto"
     reference: int = 0
     n_clusters_long: int = 3
     n_clusters_short: int = 3
@@ -177,7 +182,15 @@ def overlap_labels(bounds: Sequence[tuple[float, float]], truth: Sequence[tuple]
 def class_list(labels: Sequence[str | None]) -> list[str]:
     """The classes present: ring-transfer actions in the paper's order, others in first-seen order."""
     present = [x for x in dict.fromkeys(labels) if x is not None]
-    return [a for a in ACTIONS if a in present] + [x for x in present if x not in ACTIONS]
+    others = sorted((x for x in present if x not in ACTIONS), key=_natural)
+    return [a for a in ACTIONS if a in present] + others
+
+
+def _natural(name: str) -> tuple:
+    """Sort key: ``G2`` before ``G11``."""
+    import re
+
+    return tuple(int(p) if p.isdigit() else p for p in re.split(r"(\d+)", name))
 
 
 def classify(features: SegmentFeatures, distances: Distances, short: np.ndarray, params: IdentifyParams,
@@ -195,7 +208,8 @@ def classify(features: SegmentFeatures, distances: Distances, short: np.ndarray,
         seeds = reference_seeds([r if r is not None else "" for r in ref], execution, params.reference,
                                 [c for c in classes if c in ref])
         clf = PrototypeClassifier(k=params.k, features=kind,
-                                  short_classes=[c for c in classes if c in SHORT_ACTIONS])
+                                  short_classes=[c for c in classes if c in SHORT_ACTIONS],
+                                  split_by="seed" if params.split in ("seed", "auto") else "segment")
         clf.fit(distances, short, seeds)
         return Classification(list(clf.labels_), clf.distance_, dict(clf.ranking_), seeds=seeds)
     clf_u = UnsupervisedClassifier(params.n_clusters_long, params.n_clusters_short, kind, params.linkage)
@@ -222,6 +236,8 @@ def identify_segments(traces: list[TraceSegments], params: IdentifyParams) -> Id
 def split_segments(feats: SegmentFeatures, split: str | float) -> np.ndarray:
     """The label-free short/long split (see :class:`IdentifyParams`)."""
     still = ~feats.acting.any(axis=1)
+    if split in ("seed", "auto"):  # prototype mode decides per seed; a segment split falls back to extent
+        split = "extent"
     if split == "extent":
         if np.isfinite(feats.extent).all():
             return split_short(feats.extent, "otsu", still=still)
@@ -264,6 +280,8 @@ def identify_authors(folders: Sequence[str], params: IdentifyParams | None = Non
 
     params = params or IdentifyParams()
     params.check()
+    if params.split == "auto":  # pre-cut true segments: their (estimated) durations are informative
+        params = replace(params, split="otsu")
     traces = []
     for f in folders:
         t0 = _time.perf_counter()

@@ -84,3 +84,18 @@ def test_reference_seeds_first_occurrence_in_reference_execution():
     execution = [0, 0, 0, 1, 1, 1]
     seeds = reference_seeds(labels, execution, 1, ["move_ring", "release", "grasp", "move_center", "extract"])
     assert seeds == {"move_ring": 3, "release": 4, "grasp": 2, "move_center": 5}
+
+
+def test_prototype_split_by_seed_compares_each_seed_on_its_own_distance():
+    # segment 2 is kinematically identical to the long seed 0 but shares its Booleans with the
+    # short seed 1: on the seed's own distance it is at 0 from the short seed (Booleans only)
+    pts = np.array([[0.0, 0.0], [10.0, 10.0], [0.0, 0.0], [0.2, 0.0]])
+    bools = np.array([[0, 0], [1, 1], [1, 1], [0, 0]], bool)
+    d = _distances(pts, bools)
+    seeds = {"move_ring": 0, "grasp": 1}
+    clf = PrototypeClassifier(split_by="seed").fit(d, np.zeros(4, bool), seeds)
+    assert clf.labels_.tolist() == ["move_ring", "grasp", "grasp", "move_ring"]
+    assert clf.distance_[2] == 0.0
+    # with a segment split, all four are "long" and only the long seed is available to them
+    seg = PrototypeClassifier(split_by="segment").fit(d, np.zeros(4, bool), seeds)
+    assert seg.labels_.tolist() == ["move_ring", "move_ring", "move_ring", "move_ring"]

@@ -76,9 +76,10 @@ def test_segment_features_f3_and_moving_arm_first():
 
 def test_identical_segments_are_at_distance_zero_and_distances_are_normalised():
     t, v = _trace()
-    a = segment_features(t, v, [(2.0, 5.0)], [{("closed_gripper", "PSM1")}])
-    b = segment_features(t + 100.0, v, [(102.0, 105.0)], [{("closed_gripper", "PSM2")}])
-    c = segment_features(t, v, [(5.0, 9.99)], [None])
+    count = FeatureParams(f2_slots="count")
+    a = segment_features(t, v, [(2.0, 5.0)], [{("closed_gripper", "PSM1")}], params=count)
+    b = segment_features(t + 100.0, v, [(102.0, 105.0)], [{("closed_gripper", "PSM2")}], params=count)
+    c = segment_features(t, v, [(5.0, 9.99)], [None], params=count)
     feats = SegmentFeatures.concatenate([a, b, c])
     d = compute_distances(feats)
     mixed = d.mixed()
@@ -92,9 +93,23 @@ def test_identical_segments_are_at_distance_zero_and_distances_are_normalised():
     assert mixed[0, 2] == pytest.approx(np.sqrt(d.kinematic()[0, 2] ** 2 + d.boolean()[0, 2] ** 2))
 
 
+def test_f2_acting_slots_follow_the_moving_arm():
+    t, v = _trace()
+    # segment 2-5 s: PSM1 moves; 5-10 s: only PSM2 (its jaw) moves
+    atoms = {("closed_gripper", "PSM2"), ("in_hand", "PSM2", "ring", "red")}
+    f = segment_features(t, v, [(2.0, 5.0), (5.0, 9.99)], [atoms, atoms])
+    f2 = f.f2.reshape(2, 6, 2)
+    # PSM1 acts: PSM2's gripper is the *other* arm's (slot 2); PSM2 acts: it is the acting arm's
+    assert f2[0, 4].tolist() == [False, True] and f2[1, 4].tolist() == [True, False]
+    assert f2[0, 2].tolist() == [False, True] and f2[1, 2].tolist() == [True, False]
+    assert f2_from_atoms(atoms, ("PSM2", "PSM1")).tolist() == f2[1].reshape(-1).tolist()
+
+
 def test_feature_parameters_are_checked():
     with pytest.raises(ParameterError):
         FeatureParams(f3_tolerance=1.5).check()
+    with pytest.raises(ParameterError):
+        FeatureParams(f2_slots="sometimes").check()
     t, v = _trace()
     with pytest.raises(ParameterError, match="one fluent set per segment"):
         segment_features(t, v, [(0.0, 2.0)], [])

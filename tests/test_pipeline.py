@@ -94,8 +94,9 @@ def test_identify_prototype_finds_and_names_the_scripted_actions(dataset):
     assert "seed" in res["labels_used"]
     s0 = res["segments"][1]
     assert set(s0) == {"recording", "start", "end", "arms", "action", "distance", "fluents"}
-    moves = [s for s in res["segments"] if s["action"] == "move_ring"]
+    moves = [s for s in res["segments"] if s["action"] == "move_ring" and s["arms"]]
     assert moves and all(s["arms"] == ["PSM1"] for s in moves)
+    assert res["segments"][0]["arms"] == []   # the rest before the first action: no arm acts
     assert all(isinstance(f, str) for s in res["segments"] if s["fluents"] for f in s["fluents"])
     json.dumps(res, allow_nan=False)
 

@@ -22,7 +22,8 @@ def add_identification_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--spacing", choices=("kept", "candidate"), default="kept",
                    help="compare a candidate with the last kept changepoint or with the previous candidate")
     p.add_argument("--split", default=None,
-                   help="short/long split: extent, otsu (durations), none, or a duration in s (default: extent; none with --frames none)")
+                   help="short/long handling: auto, seed, extent, otsu (durations), none, or a duration in s "
+                        "(default: auto; none with --frames none); see docs/identification.md")
     p.add_argument("--f3-tolerance", type=float, default=0.05, help="f3 change tolerance, fraction of range")
 
 
@@ -30,7 +31,7 @@ def params_from_args(args: argparse.Namespace, n_classes: int | None = None, has
     """:class:`ringseg.pipeline.IdentifyParams` from the command line.
 
     ``has_fluents``: whether the inputs carry fluents (default: ``--frames`` is not ``none``); the
-    default split is ``otsu`` with fluents and ``none`` without (short segments would be compared
+    default split is ``auto`` with fluents and ``none`` without (short segments would be compared
     on f3 alone)."""
     from ringseg.features import FeatureParams
     from ringseg.pipeline import IdentifyParams
@@ -40,14 +41,14 @@ def params_from_args(args: argparse.Namespace, n_classes: int | None = None, has
     if has_fluents is None:
         has_fluents = args.frames != "none"
     if args.split is None:
-        split = "extent" if has_fluents else "none"
-    elif args.split in ("extent", "otsu", "none"):
+        split = "auto" if has_fluents else "none"
+    elif args.split in ("auto", "seed", "extent", "otsu", "none"):
         split = args.split
     else:
         try:
             split = float(args.split)
         except ValueError:
-            raise ParameterError("--split", f"expected otsu, none or seconds, got {args.split!r}") from None
+            raise ParameterError("--split", f"expected auto, seed, extent, otsu, none or seconds, got {args.split!r}") from None
     seg = SegmentationParams(alpha=args.alpha, cutoff_hz=args.cutoff_hz, savgol_window=args.window,
                              min_spacing_s=args.min_spacing, spacing=args.spacing)
     kw = {}
