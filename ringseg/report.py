@@ -18,11 +18,8 @@ import numpy as np
 
 from ringseg.atomic import write_text
 from ringseg.model import ACTIONS
+from ringseg.tables import PAPER_CLASSIFICATION, PAPER_MATCHING
 
-#: The paper's published figures (Meli and Fiorini 2021, Tables II-VII), percentages.
-PAPER_MATCHING_AVERAGE = {"test-a": 84.79, "test-b": 87.30, "test-c": 88.58}
-PAPER_F1_AVERAGE = {"test-a": 58.68, "test-b": 60.89, "test-c": 66.95}
-PAPER_F1_BASELINE_AVERAGE = {"test-a": 23.93, "test-b": 52.89, "test-c": 54.62}
 
 ACTION_COLOURS = {
     "move_ring": "#1f77b4", "move_peg": "#2ca02c", "move_center": "#9467bd",
@@ -159,6 +156,11 @@ def _fmt(v: Any) -> str:
     return html.escape(str(v))
 
 
+def _block(table: str, title: str, caption: str = "") -> str:
+    cap = f"<p class='cap'>{html.escape(caption)}</p>" if caption else ""
+    return f"<div class='block'><h4>{html.escape(title)}</h4>{table}{cap}</div>"
+
+
 def _table(header: Sequence[str], rows: Sequence[Sequence[Any]], cls: str = "") -> str:
     head = "".join(f"<th>{html.escape(h)}</th>" for h in header)
     body = "".join("<tr>" + "".join(f"<td>{_fmt(c)}</td>" for c in r) + "</tr>" for r in rows)
@@ -168,27 +170,26 @@ def _table(header: Sequence[str], rows: Sequence[Sequence[Any]], cls: str = "") 
 def matching_table(evaluation: Mapping[str, Any], dataset: str) -> str:
     """HTML table of the matching score per action and on average, beside the paper's average."""
     ms = evaluation["matching_score"]
-    rows = [[a, ms.get(a)] for a in ACTIONS] + [["average", ms.get("average")]]
+    paper = PAPER_MATCHING.get(dataset, {})
+    rows = [[a, ms.get(a), paper.get(a)] for a in list(ACTIONS) + ["average"]]
     seg = evaluation.get("segments", {})
-    paper = PAPER_MATCHING_AVERAGE.get(dataset)
-    caption = (f"segments found {seg.get('found', '?')} / true {seg.get('true', '?')}; paper's average: "
-               f"{paper if paper is not None else 'n/a'}")
-    return _table(["action", "matching score (%)"], rows, "matching") + f"<p class='cap'>{html.escape(caption)}</p>"
+    caption = f"segments found {seg.get('found', '?')} / true {seg.get('true', '?')}"
+    return _block(_table(["action", "ours (%)", f"paper, {dataset} (%)"], rows, "matching"), "Matching score", caption)
 
 
 def classification_table(evaluation: Mapping[str, Any], dataset: str) -> str:
     """HTML table of Pr/Rec/F1 per action, ours beside the f1-only baseline and the paper's averages."""
     cls = evaluation["classification"]
+    paper = PAPER_CLASSIFICATION.get(dataset, {"ours": {}, "f1_only": {}})
     rows = []
     for a in list(ACTIONS) + ["average"]:
-        ours = cls["ours"].get(a, {})
-        base = cls["f1_only"].get(a, {})
-        rows.append([a, ours.get("precision"), ours.get("recall"), ours.get("f1"),
-                     base.get("precision"), base.get("recall"), base.get("f1")])
-    paper = (PAPER_F1_AVERAGE.get(dataset), PAPER_F1_BASELINE_AVERAGE.get(dataset))
-    cap = f"paper's average F1: ours {paper[0] if paper[0] else 'n/a'}, f1-only {paper[1] if paper[1] else 'n/a'}"
-    return (_table(["action", "Pr", "Rec", "F1", "Pr (f1 only)", "Rec (f1 only)", "F1 (f1 only)"], rows, "cls")
-            + f"<p class='cap'>{html.escape(cap)}</p>")
+        ours, base = cls["ours"].get(a, {}), cls["f1_only"].get(a, {})
+        p_ours, p_base = paper["ours"].get(a, {}), paper["f1_only"].get(a, {})
+        rows.append([a, ours.get("precision"), ours.get("recall"), ours.get("f1"), p_ours.get("f1"),
+                     base.get("precision"), base.get("recall"), base.get("f1"), p_base.get("f1")])
+    header = ["action", "Pr", "Rec", "F1", "paper F1", "Pr (f1 only)", "Rec (f1 only)", "F1 (f1 only)", "paper F1 (f1 only)"]
+    return _block(_table(header, rows, "cls"), "Classification: ours beside the f1-only baseline (Despinoy et al.)",
+                  f"percentages; paper: its {dataset} table; precision with the paper's rule (R-precision)")
 
 
 def segmental_table(evaluation: Mapping[str, Any]) -> str:
@@ -198,7 +199,7 @@ def segmental_table(evaluation: Mapping[str, Any]) -> str:
     rows = [["edit score", evaluation.get("edit_score")]]
     rows += [[f"F1@{k}", f1k.get(k)] for k in ("10", "25", "50")]
     rows += [[f"boundary {k} (±{b.get('tolerance_s', '?')} s)", b.get(k)] for k in ("precision", "recall", "f1")]
-    return _table(["measure", "value (%)"], rows, "segmental")
+    return _block(_table(["measure", "value (%)"], rows, "segmental"), "Segmental metrics")
 
 
 CSS = """
@@ -206,7 +207,7 @@ body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;margin:2em a
 h1{font-size:1.6em} h2{border-bottom:1px solid #ccc;padding-bottom:.2em;margin-top:1.6em}
 table{border-collapse:collapse;margin:.5em 0} th,td{border:1px solid #ccc;padding:3px 8px;text-align:right}
 th{background:#f3f3f3} td:first-child,th:first-child{text-align:left}
-.cap{color:#555;font-size:.9em;margin-top:0} .row{display:flex;gap:2em;flex-wrap:wrap;align-items:flex-start}
+.cap{color:#555;font-size:.85em;margin-top:.2em;max-width:36em} h4{margin:.3em 0} .block{margin-bottom:1em} .row{display:flex;gap:2em;flex-wrap:wrap;align-items:flex-start}
 img{max-width:100%} .summary{background:#f6f8fa;padding:.8em 1em;border-radius:6px}
 """
 
@@ -216,12 +217,14 @@ def render_report(inputs: ReportInputs) -> str:
     parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(inputs.title)}</title>"
              f"<style>{CSS}</style></head><body>", f"<h1>{html.escape(inputs.title)}</h1>"]
     main = inputs.evaluations.get("prototype") or next(iter(inputs.evaluations.values()))
+    paper_f1 = PAPER_CLASSIFICATION.get(inputs.dataset, {}).get("ours", {}).get("average", {}).get("f1")
+    paper_ms = PAPER_MATCHING.get(inputs.dataset, {}).get("average")
     avg_f1 = main["classification"]["ours"].get("average", {}).get("f1")
     avg_ms = main["matching_score"].get("average")
     parts.append("<div class='summary' id='summary'>"
                  f"<p>Dataset <b>{html.escape(inputs.dataset)}</b>: average F1 <b>{_fmt(avg_f1)}</b> % "
-                 f"(paper {_fmt(PAPER_F1_AVERAGE.get(inputs.dataset))}), average matching score "
-                 f"<b>{_fmt(avg_ms)}</b> % (paper {_fmt(PAPER_MATCHING_AVERAGE.get(inputs.dataset))}).</p>"
+                 f"(paper {_fmt(paper_f1)}), average matching score "
+                 f"<b>{_fmt(avg_ms)}</b> % (paper {_fmt(paper_ms)}).</p>"
                  + "".join(f"<p>{html.escape(n)}</p>" for n in inputs.notes) + "</div>")
     for mode, ev in inputs.evaluations.items():
         parts.append(f"<h2 id='tables-{html.escape(mode)}'>Identification, {html.escape(mode)} mode "
