@@ -67,18 +67,71 @@ def _visibility(empty_world, seg, ring_rows) -> dict[str, float]:
     return {k: (n_vis.get(k, 0) / c if c else 0.0) for k, c in n_alone.items() if k.startswith(("ring:", "peg:"))}
 
 
-def run(args: argparse.Namespace) -> int:
-    from ringseg.atomic import write_json
-    from ringseg.fluents import arm_states_at, compute_fluents
-    from ringseg.io import read_recording, rgbd_frame_at
-    from ringseg.perception import config_for_scene, detect
-    from ringseg.perception.draw import draw_detection, plot_errors, write_png
-    from ringseg.perception.validate import compare, summarize
-    from ringseg.progress import progress, stage
+@dataclasses.dataclass
+class FrameCase:
+    """One frame to perceive: the RGB-D frame, the twin's truth, object visibility (None when
+    unknown), the arms in the board frame, all at ``time`` (s)."""
+
+    time: float
+    frame: object
+    truth: object
+    visible: dict | None
+    arms: dict
+
+
+def frames_at(trace, scene, times, *, noise: bool, seed: int, source: str = "twin", where: str = "recording"):
+    """The :class:`FrameCase` list of ``trace`` at ``times`` (s): the twin replays the trace (truth,
+    and the rendered frames for ``source="twin"``; ``"recorded"`` reads the recording's own RGB-D
+    topics, with the scene's camera pose)."""
+    from ringseg.fluents import arm_states_at
+    from ringseg.io import rgbd_frame_at
+    from ringseg.progress import stage
     from twin.camera import DepthNoise
     from twin.replay import replay
-    from twin.scene import scene_for_recording
     from twin.world import World
+
+    stage(f"replaying {where} in the twin ({len(times)} frames)")
+    res = replay(trace, scene, render_at=times if source == "twin" else (),
+                 noise=DepthNoise() if noise else None, seed=seed, with_segmentation=True, progress=None)
+    calib = None if all(a.position is not None for a in trace.arms.values()) else scene.board_from_rcm
+    cases = []
+    with World(dataclasses.replace(scene, board_from_rcm={})) as empty:
+        for t in times:
+            i = max(0, int(np.searchsorted(res.time, t, side="right")) - 1)
+            if source == "twin":
+                frame, seg = res.frames[t]
+                visible = _visibility(empty, seg, {c: a[i] for c, a in res.rings.items()})
+            else:
+                frame = dataclasses.replace(rgbd_frame_at(trace, t), board_from_camera=scene.board_from_camera)
+                visible = None
+            cases.append(FrameCase(t, frame, res.object_poses(i), visible, arm_states_at(trace, t, board_from_rcm=calib)))
+    return cases
+
+
+def perceive_case(case: FrameCase, scene, cfg, *, min_visible: float = 0.5, where: str = "frame"):
+    """(comparison with the truth, detection) of one frame; the time counted is perception + fluents."""
+    from ringseg.fluents import compute_fluents
+    from ringseg.perception import detect
+    from ringseg.perception.validate import compare
+
+    t0 = _time.perf_counter()
+    det = detect(case.frame, ring_radius=scene.ring_radius, config=cfg, where=where)
+    perceived = compute_fluents(det.poses, case.arms)
+    seconds = _time.perf_counter() - t0
+    cmp = compare(det.poses, case.truth, visible=case.visible, min_visible=min_visible, time=case.time,
+                  fluents_truth=compute_fluents(case.truth, case.arms), fluents_perceived=perceived,
+                  seconds=seconds)
+    return cmp, det
+
+
+def run(args: argparse.Namespace) -> int:
+    from ringseg.atomic import write_json
+    from ringseg.io import read_recording
+    from ringseg.perception import config_for_scene
+    from ringseg.perception.draw import draw_detection, plot_errors, write_png
+    from ringseg.perception.validate import summarize
+    from ringseg.progress import progress
+    from twin.scene import scene_for_recording
 
     out = Path(args.out)
     target = out / "perception.json"
@@ -93,34 +146,16 @@ def run(args: argparse.Namespace) -> int:
     scene = scene_for_recording(rec, args.scene)
     times = _times(trace, args.at, args.every)
     cfg = config_for_scene(scene)
-    stage(f"replaying {rec.name} in the twin ({len(times)} frames)")
-    res = replay(trace, scene, render_at=times if args.frames == "twin" else (),
-                 noise=DepthNoise() if args.noise else None, seed=args.seed, with_segmentation=True,
-                 progress=None)
-    calib = None if all(a.position is not None for a in trace.arms.values()) else scene.board_from_rcm
+    cases = frames_at(trace, scene, times, noise=args.noise, seed=args.seed, source=args.frames, where=str(rec))
     comparisons = []
     pictures = []
-    with World(dataclasses.replace(scene, board_from_rcm={})) as empty:
-        for k, t in enumerate(progress(times, desc="perceive", total=len(times))):
-            i = max(0, int(np.searchsorted(res.time, t, side="right")) - 1)
-            rows = {c: a[i] for c, a in res.rings.items()}
-            truth = res.object_poses(i)
-            if args.frames == "twin":
-                frame, seg = res.frames[t]
-                visible = _visibility(empty, seg, rows)
-            else:
-                frame = dataclasses.replace(rgbd_frame_at(trace, t), board_from_camera=scene.board_from_camera)
-                visible = None
-            arms = arm_states_at(trace, t, board_from_rcm=calib)
-            t0 = _time.perf_counter()
-            det = detect(frame, ring_radius=scene.ring_radius, config=cfg, where=f"{rec}: frame at {t:.3f} s")
-            perceived = compute_fluents(det.poses, arms)
-            seconds = _time.perf_counter() - t0
-            comparisons.append(compare(det.poses, truth, visible=visible, min_visible=args.min_visible, time=t,
-                                       fluents_truth=compute_fluents(truth, arms), fluents_perceived=perceived,
-                                       seconds=seconds))
-            if not args.no_images:
-                pictures.append((out / "frames" / f"frame_{k:04d}_{t:08.3f}s.png", draw_detection(frame, det, truth)))
+    for k, case in enumerate(progress(cases, desc="perceive", total=len(cases))):
+        cmp, det = perceive_case(case, scene, cfg, min_visible=args.min_visible,
+                                 where=f"{rec}: frame at {case.time:.3f} s")
+        comparisons.append(cmp)
+        if not args.no_images:
+            pictures.append((out / "frames" / f"frame_{k:04d}_{case.time:08.3f}s.png",
+                             draw_detection(case.frame, det, case.truth)))
     main, details = summarize(comparisons, args.min_visible)
     details = {"recording": str(rec), "frames_source": args.frames, "noise": bool(args.noise), **details}
     for path, img in pictures:
@@ -128,16 +163,20 @@ def run(args: argparse.Namespace) -> int:
     plot_errors(comparisons, out / "errors.png")
     write_json(out / "perception_details.json", details)
     write_json(target, main)
-    r, p = main["ring_center_error_mm"], main["peg_tip_error_mm"]
+    print_summary(str(rec), args.frames, args.noise, args.min_visible, main, details)
+    print(f"  written {target}")
+    return 0
 
+
+def print_summary(name: str, source: str, noise: bool, min_visible: float, main: dict, details: dict) -> None:
+    """The summary lines of ``ringseg perceive``."""
     def fmt(s):
         return "n/a" if s["median"] is None else f"median {s['median']:.2f}, p95 {s['p95']:.2f}, max {s['max']:.2f} mm"
-    print(f"{rec}: {len(comparisons)} frames ({args.frames}{', depth noise' if args.noise else ''})")
-    print(f"  ring centres: {fmt(r)}")
-    print(f"  peg tips:     {fmt(p)}")
+    print(f"{name}: {details['frames']} frames ({source}{', depth noise' if noise else ''})")
+    print(f"  ring centres: {fmt(main['ring_center_error_mm'])}")
+    print(f"  peg tips:     {fmt(main['peg_tip_error_mm'])}")
     d = main["detection"]
-    print(f"  detection: precision {d['precision']}, recall {d['recall']} (objects >= {args.min_visible:.0%} visible)")
+    print(f"  detection: precision {d['precision']}, recall {d['recall']} (objects >= {min_visible:.0%} visible)")
     print(f"  fluent agreement {main['fluent_agreement']:.4f}  (" + ", ".join(
         f"{k} {v:.3f}" for k, v in details["fluent_agreement_by_kind"].items()) + ")")
-    print(f"  {main['ms_per_frame']} ms per frame (perception + fluents); written {target}")
-    return 0
+    print(f"  {main['ms_per_frame']} ms per frame (perception + fluents)")

@@ -148,7 +148,7 @@ def _name_grey(tips: list[np.ndarray], ids: list[str], cfg: PerceptionConfig) ->
     return names
 
 
-def _detect_points(by_colour: Mapping[str, np.ndarray], board: np.ndarray | None, ring_radius: float,
+def _detect_points(by_colour: Mapping[str, np.ndarray], board: tuple[np.ndarray, np.ndarray] | None, ring_radius: float,
                    cfg: PerceptionConfig, t0: float, pixels: Mapping[str, int],
                    board_clipped: bool = False, camera: np.ndarray | None = None) -> Detection:
     rng = np.random.default_rng(cfg.seed)
@@ -190,13 +190,16 @@ def _detect_points(by_colour: Mapping[str, np.ndarray], board: np.ndarray | None
     plane = None
     base = None
     if cfg.detect_base:
-        plane = fit_plane(board, rng=rng) if board is not None and len(board) >= 50 else None
+        surface, outline = board if board is not None else (np.zeros((0, 3)), np.zeros((0, 3)))
+        plane = fit_plane(surface, rng=rng) if len(surface) >= 50 else None
         if plane is None:
             missing["base"] = "the board plate is not visible"
         elif board_clipped:
             missing["base"] = "the board plate is cut by the image border: its centre is unknown"
         else:
-            base = plate_centre(board, plane)
+            base = plate_centre(outline, plane)
+            if base is None:
+                missing["base"] = "the board plate's outline is not on its plane"
     conf = {f"ring:{c}": f.confidence for c, f in rings.items()}
     conf.update({f"peg:{k}": f.confidence for k, f in pegs.items()})
     if base is not None and plane is not None:
@@ -235,15 +238,18 @@ def detect(frame: RGBDFrame, *, ring_radius: float, config: PerceptionConfig | N
         by_colour[colour] = pts[(pts[:, 2] > -0.005) & (pts[:, 2] < cfg.max_height + 0.05)]
     board = None
     clipped = False
-    if cfg.detect_base:
-        b = cfg.board_stride
-        hb = to_hsv(frame.rgb[::b, ::b])
-        mb = color_mask(hb, list(cfg.hsv_ranges["board"])) & (depth[::b, ::b] > 0)
-        rows, cols = _clean_mask(mb, 20)
-        if len(rows):
-            clipped = bool(rows.min() == 0 or cols.min() == 0 or rows.max() == mb.shape[0] - 1
-                           or cols.max() == mb.shape[1] - 1)
-        board, _ = backproject(frame, rows * b, cols * b)
+    if cfg.detect_base:  # the plate's surface (sparse) for its plane, its outline for its centre
+        mb = color_mask(hsv, list(cfg.hsv_ranges["board"])) & ok_s
+        m8 = mb.astype(np.uint8)
+        edge = m8 & ~cv2.erode(m8, np.ones((3, 3), np.uint8), borderType=cv2.BORDER_CONSTANT, borderValue=0)
+        er, ec = np.nonzero(edge)
+        if len(er):
+            clipped = bool(er.min() == 0 or ec.min() == 0 or er.max() == mb.shape[0] - 1 or ec.max() == mb.shape[1] - 1)
+        b = max(1, cfg.board_stride // s)
+        sr, sc = np.nonzero(mb[::b, ::b])
+        surface, _ = backproject(frame, sr * b * s, sc * b * s)
+        outline, _ = backproject(frame, er * s, ec * s)
+        board = (surface, outline)
     return _detect_points(by_colour, board, ring_radius, cfg, t0, pixels, clipped,
                           camera=np.asarray(frame.board_from_camera, float)[:3, 3])
 
@@ -267,7 +273,8 @@ def detect_cloud(cloud: np.ndarray, *, ring_radius: float, config: PerceptionCon
         m = color_mask(hsv, list(cfg.hsv_ranges[colour])) & (xyz[:, 2] > -0.005) & (xyz[:, 2] < cfg.max_height + 0.05)
         by_colour[colour] = xyz[m]
         pixels[colour] = int(m.sum())
-    board = xyz[color_mask(hsv, list(cfg.hsv_ranges["board"]))] if cfg.detect_base else None
+    plate = xyz[color_mask(hsv, list(cfg.hsv_ranges["board"]))] if cfg.detect_base else None
+    board = (plate, plate) if plate is not None else None
     return _detect_points(by_colour, board, ring_radius, cfg, t0, pixels)
 
 

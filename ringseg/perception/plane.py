@@ -55,9 +55,12 @@ def fit_plane(points: np.ndarray, threshold: float = 0.002, iterations: int = 48
     return PlaneFit(normal=normal, d=dd, inliers=inl, rms=rms)
 
 
-def plate_centre(points: np.ndarray, plane: PlaneFit) -> np.ndarray:
-    """Centre (3,) of the smallest rectangle enclosing the plane's inliers, on the plane (m)."""
-    q = points[plane.inliers]
+def plate_centre(points: np.ndarray, plane: PlaneFit, threshold: float = 0.002) -> np.ndarray | None:
+    """Centre (3,) of the smallest rectangle enclosing those of ``points`` (e.g. the plate's outline)
+    within ``threshold`` of the plane, on the plane (m); None when fewer than 3 are."""
+    q = points[np.abs(points @ plane.normal - plane.d) < threshold]
+    if len(q) < 3:
+        return None
     rect = cv2.minAreaRect(q[:, :2].astype(np.float32))
     cx, cy = rect[0]
     n = plane.normal
