@@ -105,6 +105,18 @@ def test_page_from_a_replayed_recording_in_chromium(made):
         norm = np.linalg.norm(win, axis=-1) + 1e-9
         mask = ((win @ ref) / (norm * np.linalg.norm(ref)) > 0.97) & (norm > 0.75 * 255 * np.linalg.norm(ref))
         assert mask.sum() >= 20, f"{color} ring: {mask.sum()} pixels of its colour within {h} px of {x:.0f},{y:.0f}"
+    # the twin's ring states at that time agree with what the page draws
+    assert set(s["ring_status"]) == {"red", "green", "blue", "yellow"}
+    for color, st in s["ring_status"].items():
+        kind, _, what = st.partition(":")
+        pos = np.asarray(s["rings"][color])
+        if kind == "held":
+            assert np.linalg.norm(pos - np.asarray(s["jaw_pivot"][what])) < 0.03, (color, st)
+        elif kind == "peg":
+            assert np.linalg.norm(pos[:2] - scene.peg_tip(what)[:2]) < scene.ring_radius, (color, st)
+        else:
+            assert kind in ("base", "falling"), st
+    assert any(st.startswith(("held:", "peg:")) for st in s["ring_status"].values())
     # perception overlay at identified changepoints, detected beside true, errors in mm
     starts = sorted({s_["start"] for s_ in result["segments"] if 0 < s_["start"] < CROP_S})
     chosen = [starts[int(i)] for i in np.linspace(0, len(starts) - 1, 3).round().astype(int)]

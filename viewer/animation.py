@@ -13,7 +13,7 @@ Tracks:
 from __future__ import annotations
 
 import base64
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -35,6 +35,8 @@ class Motion:
         joint_names: arm -> the URDF joint names of the ``joints`` columns.
         jaw_pivot: arm -> (n, 4, 4) jaw-pivot pose in the board frame (the twin's FK).
         rings: ring colour -> (n, 7) pose x y z qx qy qz qw in the board frame (NaN: not shown).
+        ring_status: ring colour -> n statuses from the twin (``peg:<id>``, ``held:<arm>``, ``falling``,
+            ``base``), or empty.
     """
 
     time: np.ndarray
@@ -42,6 +44,16 @@ class Motion:
     joint_names: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
     jaw_pivot: Mapping[str, np.ndarray] = field(default_factory=dict)
     rings: Mapping[str, np.ndarray] = field(default_factory=dict)
+    ring_status: Mapping[str, Sequence[str]] = field(default_factory=dict)
+
+
+def status_runs(time: np.ndarray, status: Sequence[str]) -> list[list]:
+    """Run-length form of per-sample statuses: ``[[start time (s), status], ...]`` at each change."""
+    out: list[list] = []
+    for t, st in zip(np.asarray(time, float), status):
+        if not out or out[-1][1] != st:
+            out.append([float(t), str(st)])
+    return out
 
 
 def frame_times(t0: float, t1: float, fps: float) -> np.ndarray:

@@ -24,7 +24,7 @@ import umsgpack
 
 from ringseg.atomic import write_text
 from ringseg.model import Segment
-from viewer.animation import MAX_FPS, Motion, build_tracks, encode
+from viewer.animation import MAX_FPS, Motion, build_tracks, encode, status_runs
 from viewer.perception import Snapshot, overlay
 from viewer.scene import (ArmModel, SceneGeometry, arm_spec, board_commands, environment_commands,
                           marker_commands, scene_spec)
@@ -120,6 +120,7 @@ def build_model(inp: PageInput) -> tuple[dict[str, Any], list[dict[str, Any]], b
         "timeline": build_timeline(arm_names, inp.identified, inp.truth),
         "gallery": build_gallery(inp.identified, inp.truth),
         "perception": overlay_info,
+        "ring_status": {c: status_runs(inp.motion.time, st) for c, st in inp.motion.ring_status.items()},
     }
     return _finite(model), commands, buf
 

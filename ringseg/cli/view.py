@@ -123,7 +123,8 @@ def build_input(recording: str | Path, trace: Any, scene: Any, replay: Any, iden
         names[arm] = m.actuated
     motion = Motion(time=time, joints=joints, joint_names=names,
                     jaw_pivot={a: np.asarray(v, float) for a, v in replay.jaw_pivot.items()},
-                    rings={c: np.asarray(v, float) for c, v in replay.rings.items()})
+                    rings={c: np.asarray(v, float) for c, v in replay.rings.items()},
+                    ring_status=dict(getattr(replay, "ring_status", {}) or {}))
     return PageInput(title=Path(recording).name, subtitle=subtitle, motion=motion, scene=scene_geometry(scene),
                      arms=models, identified=identified, truth=trace.segments, fps=fps, perception=perception)
 

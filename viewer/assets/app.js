@@ -154,13 +154,19 @@
     }
     return out;
   }
+  function statusAt(runs, time) {  // runs: [[start, status], ...] sorted by start
+    let lo = 0, hi = runs.length - 1, k = -1;
+    while (lo <= hi) { const m = (lo + hi) >> 1; if (runs[m][0] <= time + 1e-9) { k = m; lo = m + 1; } else hi = m - 1; }
+    return k >= 0 ? runs[k][1] : null;
+  }
   function writeState() {
     const labels = {}, truth = {};
     for (const arm of tl.arms) { labels[arm] = labelAt(mainKind, arm, t); if (hasKind("true")) truth[arm] = labelAt("true", arm, t); }
-    const ringsShown = {};
+    const ringsShown = {}, ringStatus = {};
+    for (const c in (model.ring_status || {})) ringStatus[c] = statusAt(model.ring_status[c], t);
     for (const r of rings) ringsShown[r.color] = r.node.object.visible ? r.node.object.position.toArray() : null;
     stateEl.textContent = JSON.stringify({ ready: true, t: t, labels: labels, true_labels: truth,
-      jaw_pivot: jawPivots(), rings: ringsShown, playing: playing, ready_ms: readyMs,
+      jaw_pivot: jawPivots(), rings: ringsShown, ring_status: ringStatus, playing: playing, ready_ms: readyMs,
       perception: snapShown >= 0 ? snaps[snapShown].t : null });
     return labels;
   }
@@ -189,6 +195,7 @@
     $("time").textContent = t.toFixed(2) + " s";
     cursor.style.left = (100 * (t - t0) / Math.max(1e-9, t1 - t0)) + "%";
     showLabels(writeState());
+    showRingStatus();
     viewer.set_dirty();
   }
 
@@ -356,6 +363,18 @@
     }
   }
 
+  function showRingStatus() {
+    const box = $("ring-status");
+    if (!box) return;
+    box.textContent = "";
+    for (const c in (model.ring_status || {})) {
+      const st = statusAt(model.ring_status[c], t);
+      const row = el("span", "ring", null, box);
+      swatch(row, "rgb(" + model.scene.ring_rgb[c].map((v) => Math.round(255 * v)).join(",") + ")");
+      row.appendChild(document.createTextNode(st === null ? "?" : st));
+    }
+  }
+
   // ---- labels overlay ----
   function buildOverlay() {
     const ov = $("overlay");
@@ -366,6 +385,7 @@
       el("span", "act", "", row);
       el("span", "true", "", row);
     }
+    if (Object.keys(model.ring_status || {}).length) el("div", "", null, ov).id = "ring-status";
   }
 
   // ---- controls ----
