@@ -52,6 +52,7 @@ def test_replay_command_writes_every_output(tmp_path, capsys):
     assert main(["replay", str(bag), "--at", "0.5", "1.255", "--out", str(out)]) == 0
     printed = capsys.readouterr().out
     assert "replayed 200 samples" in printed and "FK parity" in printed
+    assert (out / "fk_parity.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     parity = json.loads((out / "fk_parity.json").read_text())
     assert set(parity) == {"PSM1", "PSM2"}
     for a, st in parity.items():

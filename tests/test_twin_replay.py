@@ -101,6 +101,9 @@ def test_missing_arm_limits_and_times(scene):
     assert result.limit_violations == {"PSM1": 5}
     assert result.missing_arms == ("PSM2",) and result.ignored_arms == ("PSM3",)
     assert sorted(result.frames) == [0.0, 0.125, 0.49] and result.frames[0.125].time == 0.125
+    assert result.index_at(0.125) == 12 and result.index_at(0.49) == 49
+    with pytest.raises(ParameterError, match="outside the recording"):
+        result.index_at(-0.01)
     assert np.abs(result.jaw_pivot["PSM1"][12] - scene.board_from_rcm["PSM1"] @ fk(q[12])).max() < 1e-6
     for c in scene.layout:
         assert result.rings[c].shape == (50, 7) and set(result.ring_status[c]) == {f"peg:{scene.layout[c]}"}

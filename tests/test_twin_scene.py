@@ -80,6 +80,7 @@ def _bad(tmp_path, mutate):
     (lambda o: o["pegs"].__setitem__("red", [0.5, 0.0]), r"pegs\.red: expected a place on the plate"),
     (lambda o: o["rings"]["layout"].__setitem__("red", "purple"), r"rings\.layout\.red: expected a peg id"),
     (lambda o: o["rings"]["layout"].__setitem__("red", "grey1"), r"at most one ring per peg"),
+    (lambda o: o["rings"]["layout"].__setitem__("red", [0.095, 0.0]), r"rings\.layout\.red: expected a place where"),
     (lambda o: o["arms"]["PSM1"]["board_from_rcm"][0].__setitem__(0, 2.0), r"arms\.PSM1\.board_from_rcm: expected a rotation"),
     (lambda o: o["camera"].__setitem__("width", 64.5), r"camera\.width: expected an integer"),
     (lambda o: o["camera"].pop("board_from_camera"), r"camera\.board_from_camera: missing"),

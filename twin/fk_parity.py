@@ -8,7 +8,7 @@ recording has it, else ``measured_cp`` after estimating the constant base frame
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
@@ -35,9 +35,16 @@ class ParityStats:
     #: the same figures when each recorded pose may belong to any instant within ``tolerance_s`` of its
     #: sample (the pairing offset the reader met, or half a sample without stamps); see docs/twin.md
     timing_tolerant: dict | None = None
+    #: per-sample errors (not written to JSON): time (s), as paired, and timing-tolerant
+    time: np.ndarray | None = field(default=None, repr=False, compare=False)
+    position_error_mm: np.ndarray | None = field(default=None, repr=False, compare=False)
+    orientation_error_mrad: np.ndarray | None = field(default=None, repr=False, compare=False)
+    tolerant_position_error_mm: np.ndarray | None = field(default=None, repr=False, compare=False)
+    tolerant_orientation_error_mrad: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        """The JSON entry: every figure, no per-sample array."""
+        return {f.name: getattr(self, f.name) for f in fields(self) if not isinstance(getattr(self, f.name), np.ndarray)}
 
 
 #: The acceptance bounds of FK parity.
@@ -65,10 +72,10 @@ def interpolate_poses(time: np.ndarray, T: np.ndarray, at: np.ndarray) -> np.nda
     return out
 
 
-def timing_tolerant(time: np.ndarray, T_twin: np.ndarray, T_rec: np.ndarray, tolerance_s: float,
-                    steps: int = 10) -> dict:
-    """Parity when recorded pose i may belong to any instant in [t_i - tol, t_i + tol]: for each sample the
-    offset (on a grid of 2 * steps + 1) minimising error / bound is chosen; returns its figures."""
+def tolerant_errors(time: np.ndarray, T_twin: np.ndarray, T_rec: np.ndarray, tolerance_s: float,
+                    steps: int = 10) -> tuple[np.ndarray, np.ndarray]:
+    """Per-sample (position mm, orientation mrad) errors when recorded pose i may belong to any instant
+    in [t_i - tol, t_i + tol]: the offset (on a grid of 2 * steps + 1) minimising error / bound is chosen."""
     best_score = np.full(len(time), np.inf)
     best_dp, best_da = np.zeros(len(time)), np.zeros(len(time))
     offsets = np.linspace(-tolerance_s, tolerance_s, 2 * steps + 1) if tolerance_s > 0 else np.zeros(1)
@@ -77,6 +84,10 @@ def timing_tolerant(time: np.ndarray, T_twin: np.ndarray, T_rec: np.ndarray, tol
         score = np.maximum(dp / BOUND_MM, da / BOUND_MRAD)
         better = score < best_score
         best_score[better], best_dp[better], best_da[better] = score[better], dp[better], da[better]
+    return best_dp, best_da
+
+
+def _summary(best_dp: np.ndarray, best_da: np.ndarray, tolerance_s: float) -> dict:
     return {"tolerance_s": float(tolerance_s), "max_position_error_mm": float(best_dp.max()),
             "median_position_error_mm": float(np.median(best_dp)), "max_orientation_error_mrad": float(best_da.max()),
             "samples_over_bounds": int(np.count_nonzero((best_dp > BOUND_MM) | (best_da > BOUND_MRAD)))}
@@ -89,15 +100,18 @@ def compare_poses(T_twin: np.ndarray, T_rec: np.ndarray, reference: str, base: n
     if T_twin.shape != T_rec.shape or T_twin.ndim != 3 or len(T_twin) == 0:
         raise ParameterError("fk parity", f"expected two equal (n, 4, 4) pose arrays, got {T_twin.shape} and {T_rec.shape}")
     dp, da = _errors(T_twin, T_rec)
-    tol = None
+    tol, tdp, tda = None, None, None
     if time is not None and len(time) > 1:
-        tol = timing_tolerant(np.asarray(time, float), T_twin, T_rec, tolerance_s)
+        tdp, tda = tolerant_errors(np.asarray(time, float), T_twin, T_rec, tolerance_s)
+        tol = _summary(tdp, tda, tolerance_s)
     return ParityStats(samples=len(dp), max_position_error_mm=float(dp.max()),
                        median_position_error_mm=float(np.median(dp)), max_orientation_error_mrad=float(da.max()),
                        median_orientation_error_mrad=float(np.median(da)), reference=reference,
                        base_frame=None if base is None else np.asarray(base).tolist(),
                        samples_over_bounds=int(np.count_nonzero((dp > BOUND_MM) | (da > BOUND_MRAD))),
-                       timing_tolerant=tol)
+                       timing_tolerant=tol, time=None if time is None else np.asarray(time, float),
+                       position_error_mm=dp, orientation_error_mrad=da, tolerant_position_error_mm=tdp,
+                       tolerant_orientation_error_mrad=tda)
 
 
 def _project_rotation(M: np.ndarray) -> np.ndarray:
@@ -203,3 +217,39 @@ def read_joint_pose_csv(path: str | Path, arm: str = "PSM1", rate_hz: float = 10
     return Trace(time=np.arange(len(v)) / rate_hz, arms={arm: arm_trace},
                  source=Provenance(path=str(path), format="csv",
                                    warnings=(f"no stamps in the file: samples spaced at {rate_hz} Hz",)))
+
+
+def plot_parity(stats: dict[str, ParityStats], path: str | Path) -> Path:
+    """A PNG of each arm's per-sample position (mm) and orientation (mrad) errors over time, as paired
+    and timing-tolerant, with the 0.1 mm / 1 mrad bounds (written atomically)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ringseg.atomic import write_with
+
+    arms = [a for a, s in stats.items() if s.position_error_mm is not None]
+    fig, axes = plt.subplots(2, max(1, len(arms)), figsize=(6 * max(1, len(arms)), 5.5), squeeze=False)
+    for k, a in enumerate(arms):
+        s = stats[a]
+        t = s.time if s.time is not None else np.arange(s.samples)
+        for row, (strict, tol, bound, unit) in enumerate([
+                (s.position_error_mm, s.tolerant_position_error_mm, BOUND_MM, "position error (mm)"),
+                (s.orientation_error_mrad, s.tolerant_orientation_error_mrad, BOUND_MRAD, "orientation error (mrad)")]):
+            ax = axes[row, k]
+            ax.plot(t, strict, lw=0.7, label="as paired")
+            if tol is not None:
+                ax.plot(t, tol, lw=0.7, label="within the pairing offset")
+            ax.axhline(bound, color="r", ls="--", lw=0.8, label="bound")
+            ax.set_yscale("symlog", linthresh=bound / 100)
+            ax.set_ylim(bottom=0)
+            ax.set_ylabel(unit)
+            ax.set_xlabel("time (s)")
+            ax.set_title(f"{a}: {s.reference}" if row == 0 else "")
+            ax.legend(fontsize=7, loc="upper right")
+    fig.tight_layout()
+    try:
+        return write_with(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
+    finally:
+        plt.close(fig)

@@ -45,6 +45,12 @@ class ReplayResult:
     pegs: Mapping[str, np.ndarray] = field(default_factory=dict)
     ring_radius: float = 0.0
 
+    def index_at(self, t: float) -> int:
+        """The last sample at or before time ``t`` (s); :class:`ParameterError` outside the recording."""
+        if not np.isfinite(t) or t < self.time[0] or t > self.time[-1]:
+            raise ParameterError(f"time {t}", f"outside the recording [{self.time[0]:.3f}, {self.time[-1]:.3f}] s")
+        return int(np.searchsorted(self.time, t, side="right") - 1)
+
     def object_poses(self, i: int) -> ObjectPoses:
         """The truth at sample ``i`` as :class:`ObjectPoses`."""
         rings = {c: a[i, :3].copy() for c, a in self.rings.items()}

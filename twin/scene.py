@@ -202,6 +202,9 @@ def scene_from_dict(obj: Any, where: str = "<scene>") -> Scene:
             layout[color] = w
         else:
             xy = _vector(w, 2, key)
+            if abs(xy[0]) > plate[0] / 2 - rr or abs(xy[1]) > plate[1] / 2 - rr:
+                raise SceneError(key, f"expected a place where the ring lies on the plate (|x| <= "
+                                 f"{plate[0] / 2 - rr:.4f}, |y| <= {plate[1] / 2 - rr:.4f}), got {xy.tolist()}")
             layout[color] = (float(xy[0]), float(xy[1]))
     used = [w for w in layout.values() if isinstance(w, str)]
     if len(used) != len(set(used)):

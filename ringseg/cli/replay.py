@@ -1,7 +1,8 @@
 """`ringseg replay RECORDING [--scene FILE] [--at T ...|--every S] --out DIR`: replay a recording in the twin.
 
 Writes ``DIR/object_poses.csv`` (every ring, peg, the base and each replayed arm's jaw pivot at every
-sample, board frame, m), ``DIR/fk_parity.json`` when the recording has Cartesian poses,
+sample, board frame, m), ``DIR/fk_parity.json`` and a plot ``fk_parity.png`` when the recording has
+Cartesian poses,
 ``DIR/replay.json`` (arms replayed, missing or ignored, joint-limit violations, the scene used), and for
 each requested time ``frame_<t>_rgb.png``, ``frame_<t>_depth.png`` (16-bit, mm) and ``frame_<t>.ply``.
 Times are seconds on the recording's clock (``ringseg info`` shows its span).
@@ -95,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
     from ringseg.atomic import write_json, write_text
     from ringseg.progress import progress, stage
     from twin import camera
-    from twin.fk_parity import fk_parity
+    from twin.fk_parity import fk_parity, plot_parity
     from twin.replay import replay
     from twin.scene import scene_for_recording
 
@@ -114,6 +115,7 @@ def run(args: argparse.Namespace) -> int:
     parity = fk_parity(trace, result, scene)
     if parity:
         write_json(out / "fk_parity.json", {a: s.to_dict() for a, s in parity.items()})
+        plot_parity(parity, out / "fk_parity.png")
     write_json(out / "replay.json", {
         "recording": str(args.recording), "scene": scene.source, "samples": len(trace.time),
         "duration_s": trace.duration, "arms_replayed": arms, "missing_arms": list(result.missing_arms),
@@ -135,6 +137,6 @@ def run(args: argparse.Namespace) -> int:
     for a, s in parity.items():
         print(f"{a} FK parity ({s.reference}): max {s.max_position_error_mm:.4f} mm, median "
               f"{s.median_position_error_mm:.5f} mm, max {s.max_orientation_error_mrad:.3f} mrad over {s.samples} samples")
-    print(f"wrote {out}/object_poses.csv" + (", fk_parity.json" if parity else "") + ", replay.json"
+    print(f"wrote {out}/object_poses.csv" + (", fk_parity.json, fk_parity.png" if parity else "") + ", replay.json"
           + (f" and {len(times)} RGB-D frames" if times else ""))
     return 0
