@@ -140,3 +140,48 @@ def test_compressed_ros1_bags(tmp_path, example, compression):
     a, b = read_recording(plain), read_recording(packed)
     np.testing.assert_array_equal(a.time, b.time)
     np.testing.assert_array_equal(a.arms["PSM2"].local_orientation, b.arms["PSM2"].local_orientation)
+
+
+def test_vectorised_ros1_writer_equals_rosbags_writer(tmp_path, example):
+    """rosbags reads our ROS 1 bag message for message like one written by rosbags' own Writer."""
+    from rosbags.highlevel import AnyReader
+    from rosbags.rosbag1 import Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    from ringseg.io.messages import camera_messages
+    from ringseg.io.ros1write import write_ros1
+    from ringseg.io.writers import WRITE_EPOCH_NS, _kinematic_topics
+
+    trace, frames = example
+    ts = get_typestore(Stores.ROS1_NOETIC)
+    stamps = WRITE_EPOCH_NS + np.round(trace.time * 1e9).astype(np.int64)
+    topics = _kinematic_topics(trace, stamps, ts, True)
+    cams = camera_messages(ts, frames, [WRITE_EPOCH_NS + int(round(f.time * 1e9)) + 3 for f in frames], True)
+    write_ros1(tmp_path / "ours.bag", ts, stamps, topics, cams, chunk_bytes=20_000)  # many chunks
+    with Writer(tmp_path / "oracle.bag") as w:
+        conns = {}
+        for topic, mt, *_ in topics + cams:
+            if topic not in conns:
+                conns[topic] = w.add_connection(topic, mt, typestore=ts)
+        items = [(int(t), k, topic, buf[i].tobytes()) for k, (topic, _, buf) in enumerate(topics)
+                 for i, t in enumerate(stamps)] + [(t, len(topics) + k, topic, data)
+                                                   for k, (topic, _, t, data) in enumerate(cams)]
+        for t, _, topic, data in sorted(items):
+            w.write(conns[topic], t, data)
+
+    def content(path):
+        with AnyReader([path]) as r:
+            meta = {c.topic: (c.msgtype, c.digest, c.msgdef.data) for c in r.connections}
+            msgs = sorted((c.topic, t, bytes(raw)) for c, t, raw in r.messages())
+            for c, _, raw in r.messages():  # every message also deserialises
+                r.deserialize(raw, c.msgtype)
+        return meta, msgs
+
+    assert content(tmp_path / "ours.bag") == content(tmp_path / "oracle.bag")
+    from ringseg.io.ros1scan import Ros1Bag
+
+    bag = Ros1Bag(tmp_path / "ours.bag")
+    assert len(bag.chunks) > 10
+    bag.close()
+    back = read_recording(tmp_path / "ours.bag", labels=False)
+    np.testing.assert_array_equal(back.arms["PSM1"].joints, trace.arms["PSM1"].joints)

@@ -19,13 +19,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from rosbags.rosbag1 import Writer as Writer1
 from rosbags.rosbag2 import StoragePlugin, Writer as Writer2
 from rosbags.typesys import Stores, get_typestore
 
 from ringseg.atomic import atomic_path
 from ringseg.errors import InputFileError, ParameterError
 from ringseg.io.codec import layout_for
+from ringseg.io.ros1write import write_ros1
 from ringseg.io.messages import camera_messages, joint_state, pose_stamped, stamp_msg
 from ringseg.io.validate import check_frames, check_trace
 from ringseg.labels import labels_path_for, parse_segments, write_labels
@@ -135,7 +135,7 @@ def write_recording(trace: Trace, path: str | Path, *, frames: Iterable[RGBDFram
     cams = camera_messages(typestore, frames, [WRITE_EPOCH_NS + int(round((f.time - t0) * 1e9)) for f in frames], ros1)
     with atomic_path(path, suffix="" if fmt.startswith("ros2") else None) as tmp:
         if ros1:
-            _write_ros1(tmp, typestore, stamps, topics, cams)
+            write_ros1(tmp, typestore, stamps, topics, cams)
         elif fmt == "mcap":
             with tempfile.TemporaryDirectory(dir=path.parent, prefix=f".{path.name}.") as d:
                 inner = Path(d) / "bag"
@@ -180,13 +180,6 @@ def _connections(add: Any, typestore: Any, topics: Sequence, cams: Sequence) -> 
             by_topic[topic] = add(topic, msgtype, typestore=typestore)
         conns.append(by_topic[topic])
     return conns
-
-
-def _write_ros1(tmp: Path, typestore: Any, stamps: np.ndarray, topics: Sequence, cams: Sequence) -> None:
-    with Writer1(tmp) as w:
-        conns = _connections(lambda t, m, typestore: w.add_connection(t, m, typestore=typestore,
-                                                                      callerid="/ringseg"), typestore, topics, cams)
-        _write_all(w, conns, stamps, topics, cams)
 
 
 def _write_ros2(tmp: Path, typestore: Any, stamps: np.ndarray, topics: Sequence, cams: Sequence,
