@@ -140,3 +140,31 @@ def test_cli_bad_input_exits_2(tmp_path, capsys):
     (tmp_path / "m" / "manifest.json").write_text("{\"recordings\": []}")
     assert main(["evaluate", str(tmp_path / "m"), "--json", str(tmp_path / "x.json")]) == 2
     assert not (tmp_path / "x.json").exists()
+
+
+def test_cli_identify_writes_result_json(tmp_path, shared):
+    root = shared("ring_transfer_segments")
+    out = tmp_path / "result.json"
+    assert main(["identify", str(root / "blue_red"), str(root / "full"), "--out", str(out)]) == 0
+    res = json.loads(out.read_text())
+    assert res["mode"] == "prototype" and res["frames"] == "none"
+    assert len(res["segments"]) == 51
+    assert {s["action"] for s in res["segments"]} <= {"move_ring", "move_peg", "move_center", "grasp",
+                                                      "extract", "release"}
+    assert res["parameters"]["segmentation"]["alpha"] == 0.2
+    assert res["seeds"]["release"]["recording"].endswith("blue_red")   # the first PATH is the reference
+
+
+def test_inputs_kinds_and_scene_errors(tmp_path, shared):
+    from ringseg.cli.frames import input_kind, load_inputs, scene_for
+    from ringseg.errors import SceneError
+
+    root = shared("ring_transfer_segments")
+    assert input_kind(root / "full") == "authors"
+    assert input_kind(shared("jigsaws", "Knot_Tying")) == "jigsaws"
+    with pytest.raises(ParameterError, match="one kind"):
+        load_inputs([root / "full", shared("jigsaws", "Knot_Tying")], "none")
+    with pytest.raises(ParameterError, match="--frames none"):
+        load_inputs([shared("jigsaws", "Knot_Tying")], "twin")
+    with pytest.raises(SceneError, match="scene"):
+        scene_for(tmp_path / "run.bag")
