@@ -193,3 +193,14 @@ def test_fast_path_draws_jaws_and_mimics_when_rendering(scene):
         w.render()
         assert state("jaw_1") == pytest.approx(0.45) and state("jaw_2") == pytest.approx(-0.45)
         assert state("pitch_back") == pytest.approx(0.3) and state("pitch_top") == pytest.approx(-0.3)
+
+
+def test_world_without_arms_renders_only_the_board(scene):
+    import dataclasses
+
+    with World(dataclasses.replace(scene, board_from_rcm={})) as w:
+        assert w.robots == {}
+        w.step(0.01)
+        frame, seg = w.render(with_segmentation=True)
+        assert not any(name.startswith("PSM") for name in seg.visible())
+        assert {f"ring:{c}" for c in scene.layout} <= set(seg.visible())
