@@ -126,19 +126,18 @@ class PrototypeClassifier:
         seed_idx = np.array([seeds[c] for c in classes])
         is_short_class = np.array([c in set(self.short_classes) for c in classes])
         d_long, d_short = distances.of_kind(long_kind), distances.of_kind(short_kind)
-        labels = np.empty(n, dtype=object)
-        dist = np.zeros(n)
-        by_seed = np.where(is_short_class[None, :], d_short[:, seed_idx], d_long[:, seed_idx])  # (n, seeds)
-        for i in range(n):
-            if self.split_by == "seed" and self.features != "f1":
-                d = by_seed[i]
-            else:
-                group = is_short_class == bool(short[i])
-                if self.features == "f1" or not group.any():
-                    group = np.ones(len(classes), dtype=bool)
-                d = np.where(group, (d_short if short[i] else d_long)[i, seed_idx], np.inf)
-            j = int(np.argmin(d))
-            labels[i], dist[i] = classes[j], d[j]
+        if self.features == "f1":
+            D = d_long[:, seed_idx]
+        elif self.split_by == "seed":
+            D = np.where(is_short_class[None, :], d_short[:, seed_idx], d_long[:, seed_idx])  # (n, seeds)
+        else:
+            D = np.where(short[:, None], d_short[:, seed_idx], d_long[:, seed_idx])
+            allowed = is_short_class[None, :] == short[:, None]
+            allowed |= ~allowed.any(axis=1, keepdims=True)  # no seed of the segment's kind: all seeds
+            D = np.where(allowed, D, np.inf)
+        j = np.argmin(D, axis=1)
+        labels = np.array([classes[x] for x in j], dtype=object)
+        dist = D[np.arange(n), j]
         self.classes_ = classes
         self.prototypes_ = dict(seeds)
         self.labels_ = labels

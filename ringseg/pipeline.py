@@ -168,15 +168,11 @@ def overlap_labels(bounds: Sequence[tuple[float, float]], truth: Sequence[tuple]
     """Each segment's true label: the true segment overlapping it most (None: no overlap or no truth)."""
     if not truth:
         return [None] * len(bounds)
-    out: list[str | None] = []
-    for a, b in bounds:
-        best, lab = 0.0, None
-        for c, d, g in truth:
-            ov = min(b, d) - max(a, c)
-            if ov > best:
-                best, lab = ov, g
-        out.append(lab)
-    return out
+    b = np.asarray(bounds, dtype=float).reshape(-1, 2)
+    g = np.asarray([(c, d) for c, d, _ in truth], dtype=float)
+    ov = np.minimum(b[:, 1:2], g[None, :, 1]) - np.maximum(b[:, 0:1], g[None, :, 0])  # (segments, true)
+    best = np.argmax(ov, axis=1)
+    return [truth[j][2] if ov[i, j] > 0 else None for i, j in enumerate(best)]
 
 
 def class_list(labels: Sequence[str | None]) -> list[str]:
@@ -251,9 +247,9 @@ def _classify_all(params: IdentifyParams, traces: list, feats: SegmentFeatures, 
     short = split_segments(feats, params.split)
     classes = class_list(truth)
     ours = classify(feats, dist, short, params, "f1f2f3", truth, execution, classes)
+    seconds = _time.perf_counter() - t0  # ours only: the baseline is not part of identification
     base = classify(feats, dist, short, params, "f1", truth, execution, classes)
-    return Identification(params, traces, feats, dist, short, ours, base, truth, classes,
-                          _time.perf_counter() - t0)
+    return Identification(params, traces, feats, dist, short, ours, base, truth, classes, seconds)
 
 
 def identify(traces: Sequence[Trace], sources: Sequence[FluentSource | None], params: IdentifyParams | None = None,
