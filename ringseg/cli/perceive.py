@@ -91,15 +91,18 @@ def frames_at(trace, scene, times, *, noise: bool, seed: int, source: str = "twi
     from twin.world import World
 
     stage(f"replaying {where} in the twin ({len(times)} frames)")
-    res = replay(trace, scene, render_at=times if source == "twin" else (),
-                 noise=DepthNoise() if noise else None, seed=seed, with_segmentation=True, progress=None)
+    res = replay(trace, scene, render_at=times if source == "twin" else (), noise=None, with_segmentation=True,
+                 progress=None)
     calib = None if all(a.position is not None for a in trace.arms.values()) else scene.board_from_rcm
     cases = []
     with World(dataclasses.replace(scene, board_from_rcm={})) as empty:
-        for t in times:
+        for k, t in enumerate(times):
             i = max(0, int(np.searchsorted(res.time, t, side="right")) - 1)
             if source == "twin":
                 frame, seg = res.frames[t]
+                if noise:  # independent noise per frame, seeded by (seed, frame index)
+                    depth = DepthNoise().apply(frame.depth_m, np.random.default_rng([seed, k]))
+                    frame = dataclasses.replace(frame, depth_m=depth)
                 visible = _visibility(empty, seg, {c: a[i] for c, a in res.rings.items()})
             else:
                 frame = dataclasses.replace(rgbd_frame_at(trace, t), board_from_camera=scene.board_from_camera)
