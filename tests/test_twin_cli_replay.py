@@ -113,3 +113,14 @@ def test_replay_command_on_the_real_bag(shared, tmp_path, capsys):
     st = json.loads((out / "fk_parity.json").read_text())["PSM2"]
     assert st["samples"] == 3420 and st["base_frame"] is not None
     assert st["timing_tolerant"]["max_position_error_mm"] <= 0.1
+
+
+def test_replay_every(tmp_path):
+    bag, _ = _twin_bag(tmp_path, default_scene())
+    out = tmp_path / "every"
+    assert main(["replay", str(bag), "--every", "0.9", "--noise", "--seed", "3", "--out", str(out)]) == 0
+    info = json.loads((out / "replay.json").read_text())
+    assert info["frames"] == ["frame_00000.0000", "frame_00000.9000", "frame_00001.8000"]
+    depth = cv2.imread(str(out / "frame_00000.9000_depth.png"), cv2.IMREAD_UNCHANGED)
+    plate = depth[200:280, 280:360]
+    assert 0 < np.std(plate[plate > 0]) < 5  # the noise model is on (mm), seeded
