@@ -204,3 +204,14 @@ def test_world_without_arms_renders_only_the_board(scene):
         frame, seg = w.render(with_segmentation=True)
         assert not any(name.startswith("PSM") for name in seg.visible())
         assert {f"ring:{c}" for c in scene.layout} <= set(seg.visible())
+
+
+def test_release_off_centre_over_a_peg_still_threads_it(scene):
+    with World(scene) as w:
+        top = _pick_red(w)
+        yellow = scene.peg_tip("yellow")
+        above = np.array([yellow[0] + 0.010 + 0.006, yellow[1] - 0.003, top[2]])  # ring 6.7 mm off the axis
+        _path(w, "PSM1", top, above, 0.1, n=15)
+        assert _settle(w, "PSM1", above, "red") == "peg:yellow"
+        pose = w.ring_states()["red"][0]
+        assert pose[2, 3] < scene.peg_height and np.linalg.norm(pose[:2, 3] - yellow[:2]) < 0.010
