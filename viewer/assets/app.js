@@ -92,6 +92,18 @@
 
   // ---- meshcat ----
   const viewer = new MeshCat.Viewer($("meshcat-pane"));
+  // meshcat sizes its pane to the whole window (on load, on resize, at its first frame): use our pane's
+  // size instead, and skip the canvas reallocation (and the extra frame) when the size did not change.
+  const setPaneSize = viewer.set_3d_pane_size.bind(viewer);
+  let paneSize = "";
+  viewer.set_3d_pane_size = (w, h) => {
+    const pane = $("view");
+    w = w === undefined ? pane.clientWidth : w;
+    h = h === undefined ? pane.clientHeight : h;
+    if (w + "x" + h === paneSize) return;
+    paneSize = w + "x" + h;
+    setPaneSize(w, h);
+  };
   for (const c of JSON.parse($("ringseg-commands").textContent)) viewer.handle_command_bytearray(bytesFromBase64(c));
   const node = (path) => viewer.scene_tree.find(path);
 
@@ -421,10 +433,7 @@
     });
   }
 
-  function resize() {
-    const pane = $("view");
-    viewer.set_3d_pane_size(pane.clientWidth, pane.clientHeight);
-  }
+  const resize = () => viewer.set_3d_pane_size();
   function hashTime() {
     const m = /(?:^#|&)t=([-+0-9.eE]+)/.exec(location.hash);
     return m ? Number(m[1]) : null;
@@ -448,11 +457,8 @@
   buildGallery();
   buildControls();
   applyPreset("overview");
-  window.addEventListener("resize", () => { resize(); viewer.render(); });
-  window.onload = () => { resize(); viewer.render(); };  // meshcat's own onload would size the pane to the window
-  window.addEventListener("hashchange", () => { const h = hashTime(); if (h !== null) { seek(h); viewer.render(); } });
+  window.addEventListener("hashchange", () => { const h = hashTime(); if (h !== null) seek(h); });
   resize();
-  requestAnimationFrame(() => { resize(); viewer.render(); });
   const h = hashTime();
   seek(h !== null && Number.isFinite(h) ? h : t0);
   viewer.render();
