@@ -20,6 +20,7 @@ from meshcat.commands import SetObject, SetProperty, SetTransform
 from meshcat.path import Path as MPath
 
 from ringseg.errors import InputFileError
+from ringseg.model import peg_color
 
 #: RGB (0..1) of the ring and peg colours.
 RGB: dict[str, tuple[float, float, float]] = {
@@ -144,8 +145,9 @@ def board_commands(scene: SceneGeometry) -> list[dict[str, Any]]:
     for peg_id, tip in scene.pegs.items():
         tip = np.asarray(tip, dtype=float)
         h = max(float(tip[2]), 1e-4)
-        rgb = RGB.get(peg_id.rstrip("0123456789"), RGB["grey"])
-        shade = tuple(c * PEG_SHADE for c in rgb) if peg_id.rstrip("0123456789") != "grey" else rgb
+        kind = peg_color(peg_id)
+        rgb = RGB.get(kind, RGB["grey"])
+        shade = tuple(c * PEG_SHADE for c in rgb) if kind != "grey" else rgb
         p = _path("pegs", peg_id)
         cmds.append(SetObject(mg.Cylinder(h, scene.peg_radius), material(shade), p).lower())
         cmds.append(SetTransform(_translate([tip[0], tip[1], h / 2]) @ _rot_x(np.pi / 2), p).lower())
