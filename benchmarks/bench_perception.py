@@ -25,7 +25,10 @@ import tempfile  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
+import cv2  # noqa: E402
 import numpy as np  # noqa: E402
+
+cv2.setNumThreads(1)  # one core: OpenCV's thread pool only adds waiting on small images
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 

@@ -139,15 +139,16 @@ def refine_circle(points: np.ndarray, centre: np.ndarray, normal: np.ndarray, ra
 
 
 def _plane_circle(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """A circle guess for points around a ring: normal by PCA, centre by an algebraic (Kasa) circle
-    fit in that plane."""
+    """A circle guess for points around a ring: normal by PCA (eigenvector of the smallest eigenvalue
+    of the 3x3 scatter), centre by an algebraic (Kasa) circle fit in that plane."""
     m = q.mean(axis=0)
-    _, _, vt = np.linalg.svd(q - m, full_matrices=False)
-    n = vt[2] if vt[2][2] >= 0 else -vt[2]
+    d = q - m
+    _, vecs = np.linalg.eigh(d.T @ d)
+    n = vecs[:, 0] if vecs[2, 0] >= 0 else -vecs[:, 0]
     e1, e2 = _tangents(n)
-    x, y = (q - m) @ e1, (q - m) @ e2
+    x, y = d @ e1, d @ e2
     A = np.column_stack([x, y, np.ones_like(x)])
-    sol, *_ = np.linalg.lstsq(A, -(x * x + y * y), rcond=None)
+    sol = np.linalg.solve(A.T @ A + 1e-15 * np.eye(3), -(A.T @ (x * x + y * y)))
     return m - 0.5 * sol[0] * e1 - 0.5 * sol[1] * e2, n
 
 
@@ -179,8 +180,12 @@ def _arc_coverage(points: np.ndarray, centre: np.ndarray, normal: np.ndarray, bi
 
 
 def _subset(n: int, k: int, rng: np.random.Generator) -> np.ndarray:
-    """Indices of at most ``k`` of ``n`` items (all of them, in order, when n <= k)."""
-    return np.arange(n) if n <= k else np.sort(rng.choice(n, size=k, replace=False))
+    """Indices of about ``k`` of ``n`` items: all when n <= k, else an evenly strided sample with a
+    random offset (cheaper than a random choice; the points come in image order, so it is spread)."""
+    if n <= k:
+        return np.arange(n)
+    step = n / k
+    return (np.arange(k) * step + rng.uniform(0, step)).astype(int)
 
 
 def fit_ring(points: np.ndarray, ring_radius: float, tube_radius: float, *, iterations: int = 32,
@@ -307,7 +312,8 @@ def fit_peg(points: np.ndarray, peg_radius: float, search_radius: float, *, cand
     x, y. The best ``tries`` distinct axes are refined in turn until one is accepted: the top is the end of the
     contiguous run of z from the lowest point (a gap > ``gap`` ends it), the tip's z the density mode
     of the flat top face (mean shift of width ``top_band``), the axis x, y the centroid of the top
-    face averaged with a fixed-radius circle fit to the side points (started on the far side of the
+    face (alone when it is fully seen, ``3 * min_top_points``), else averaged with a fixed-radius
+    circle fit to the side points (started on the far side of the
     points as seen from ``camera_xy``).
 
     Accepted when the top face is a disc of the peg's radius (or, seen from the side, the visible
@@ -378,7 +384,7 @@ def _peg_at(points: np.ndarray, a: np.ndarray, peg_radius: float, search_radius:
         guess = a_top if a_top is not None else a
         core = np.einsum("nj,nj->n", xy - guess, xy - guess) < core_r2
         side = core & (z < z_tip - 2 * top_band)
-        n_side = int(side.sum())
+        n_side = int(side.sum()) if n_top < 3 * min_top_points else 0  # a full top face places the axis alone
         if n_side >= 8:
             start = a_top
             if start is None:
