@@ -133,3 +133,54 @@ def segmental_table(result: Mapping[str, Any]) -> str:
 def print_tables(result: Mapping[str, Any], paper: str | None = "test-c") -> str:
     """All tables as one text block."""
     return "\n".join([matching_table(result, paper), classification_table(result, paper), segmental_table(result)])
+
+
+def plot_results(result: Mapping[str, Any], path: str, paper: str | None = "test-c") -> str:
+    """A PNG (matplotlib, Agg) with F1 per action (ours, f1 only, the paper's) and, when times are
+    known, the matching score per action beside the paper's. Written atomically; returns ``path``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from ringseg.atomic import write_with
+
+    ours, base = result["classification"]["ours"], result["classification"]["f1_only"]
+    classes = _rows([k for k in ours if k != "average"])
+    ref = PAPER_CLASSIFICATION.get(paper or "")
+    ms = result.get("matching_score")
+    fig, axes = plt.subplots(1, 2 if ms else 1, figsize=(12 if ms else 7, 4), squeeze=False)
+    x = np.arange(len(classes))
+    bars = [("ours", [ours.get(c, {}).get("f1", 0) for c in classes]),
+            ("f1 only", [base.get(c, {}).get("f1", 0) for c in classes])]
+    if ref:
+        bars += [(f"paper {paper}", [ref["ours"].get(c, {}).get("f1", 0) for c in classes]),
+                 (f"paper f1 only", [ref["f1_only"].get(c, {}).get("f1", 0) for c in classes])]
+    w = 0.8 / len(bars)
+    ax = axes[0, 0]
+    for i, (name, vals) in enumerate(bars):
+        ax.bar(x + (i - (len(bars) - 1) / 2) * w, vals, w, label=name)
+    ax.set_xticks(x, classes, rotation=30, ha="right")
+    ax.set_ylabel("F1 (%)")
+    ax.set_ylim(0, 100)
+    ax.set_title("classification (paper's precision rule)")
+    ax.legend(fontsize=8)
+    if ms:
+        ax = axes[0, 1]
+        mrows = _rows([k for k in ms if k != "average"])
+        xm = np.arange(len(mrows))
+        pm = PAPER_MATCHING.get(paper or "")
+        ax.bar(xm - 0.2 if pm else xm, [ms.get(c, 0) for c in mrows], 0.4, label="ours")
+        if pm:
+            ax.bar(xm + 0.2, [pm.get(c, 0) for c in mrows], 0.4, label=f"paper {paper}")
+        seg = result.get("segments", {})
+        ax.set_title(f"matching score (segments found {seg.get('found')} / true {seg.get('true')})")
+        ax.set_xticks(xm, mrows, rotation=30, ha="right")
+        ax.set_ylim(0, 100)
+        ax.set_ylabel("matching (%)")
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    write_with(path, lambda tmp: fig.savefig(tmp, dpi=110))
+    plt.close(fig)
+    return path

@@ -168,3 +168,22 @@ def test_inputs_kinds_and_scene_errors(tmp_path, shared):
         load_inputs([shared("jigsaws", "Knot_Tying")], "twin")
     with pytest.raises(SceneError, match="scene"):
         scene_for(tmp_path / "run.bag")
+
+
+def test_tables_print_ours_beside_the_papers_numbers_and_plot(tmp_path):
+    from ringseg.tables import PAPER_CLASSIFICATION, plot_results, print_tables
+
+    per = {a: {"precision": 50.0, "recall": 40.0, "f1": 44.44} for a in
+           ("move_ring", "move_peg", "move_center", "grasp", "extract", "release", "average")}
+    result = {"matching_score": {"move_ring": 90.0, "average": 90.0},
+              "classification": {"ours": per, "f1_only": per}, "segments": {"found": 10, "true": 12},
+              "edit_score": 55.5, "f1_at": {"10": 1.0, "25": 2.0, "50": 3.0},
+              "boundary": {"precision": 1.0, "recall": 2.0, "f1": 1.33, "tolerance_s": 0.5},
+              "timing_ms": {"identify_median": 12.3}}
+    text = print_tables(result, "test-a")
+    assert "84.79" in text and "58.68" in text and "23.93" in text     # the paper's averages
+    assert f"{PAPER_CLASSIFICATION['test-a']['ours']['grasp']['f1']:.2f}" in text
+    assert "segments found / true: 10 / 12" in text and "edit score: 55.50" in text
+    png = tmp_path / "fig.png"
+    plot_results(result, str(png), "test-a")
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000

@@ -17,6 +17,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="which of the paper's tests to print beside ours (default: from the dataset name, "
                         "test-c for the authors' segments)")
     p.add_argument("--tolerance", type=float, default=0.5, help="boundary tolerance in s (default 0.5)")
+    p.add_argument("--plot", default=None, metavar="PNG",
+                   help="also write a figure: F1 and matching per action beside the paper's")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -25,7 +27,7 @@ def run(args: argparse.Namespace) -> int:
     from ringseg.errors import ParameterError
     from ringseg.pipeline import class_list, evaluate, identify, identify_authors, order_keys
     from ringseg.progress import progress
-    from ringseg.tables import PAPER_TESTS, print_tables
+    from ringseg.tables import PAPER_TESTS, plot_results, print_tables
 
     if not args.tolerance > 0:
         raise ParameterError("--tolerance", f"expected a positive number of seconds, got {args.tolerance}")
@@ -47,4 +49,7 @@ def run(args: argparse.Namespace) -> int:
         paper = None
     print(print_tables(result, None if paper == "none" else paper), end="")
     print(f"note: {result['labels_used']}")
+    if args.plot:
+        plot_results(result, args.plot, None if paper == "none" else paper)
+        print(f"figure: {args.plot}")
     return 0
