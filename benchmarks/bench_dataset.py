@@ -1,5 +1,5 @@
 """Dataset benchmark: time of `ringseg dataset test-c --seed 1` (acceptance: <= 60 s), same bytes twice,
-and the Test A segment statistics against the paper, with plots.
+every recording of test-a/b/c read back, and the Test A segment statistics against the paper, with plots.
 
     python benchmarks/bench_dataset.py [--seed 1] [--plots out/bench_dataset] [--skip-test-a]
 
@@ -65,6 +65,26 @@ def bench_test_c(seed: int) -> None:
         ex_mod.COARSE = coarse
     print(f"executions only: {t_coarse:.1f} s with the world updated every {coarse} samples (and every sample "
           f"around grasps, releases and falls) vs {t_fine:.1f} s at every sample: x{t_fine / t_coarse:.1f}")
+
+
+def bench_read_back(seed: int) -> None:
+    """Every recording of test-a, test-b and test-c reads back as two arms with jaw and Cartesian poses."""
+    from ringseg.io import read_recording
+    from twin.dataset import read_manifest
+
+    with tempfile.TemporaryDirectory() as d:
+        for kind in ("test-a", "test-b", "test-c"):
+            t0 = time.perf_counter()
+            manifest = make_dataset(kind, seed, Path(d) / kind, write_recording)
+            t_make = time.perf_counter() - t0
+            ok, n = 0, 0
+            for rec in read_manifest(manifest):
+                tr = read_recording(rec["path"])
+                n += 1
+                ok += int(sorted(tr.arms) == ["PSM1", "PSM2"] and all(a.has_jaw and a.has_cartesian for a in tr.arms.values())
+                          and len(tr.segments or ()) == rec["actions"])
+            print(f"{kind}: made in {t_make:.1f} s; {ok} of {n} recordings read back with two arms, jaws, "
+                  f"Cartesian poses and all labels")
 
 
 def bench_test_a(seed: int, plots: Path | None) -> None:
@@ -153,6 +173,7 @@ def main() -> None:
     p.add_argument("--skip-test-a", action="store_true")
     args = p.parse_args()
     bench_test_c(args.seed)
+    bench_read_back(args.seed)
     if not args.skip_test_a:
         bench_test_a(args.seed, args.plots)
     plot_signature(args.seed, args.plots)

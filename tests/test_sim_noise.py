@@ -40,7 +40,7 @@ def test_noise_is_seeded():
 
 
 def test_noisy_copy_keeps_labels_and_a_consistent_recording():
-    ex = execute(make_scenario("simultaneous", 2), "expert", 2)
+    ex = execute(make_scenario("standard", 2), "expert", 2)  # hand-overs: joints nearest their limits
     devs = []
     for beta in (0.01, 0.09):
         tr = noisy_copy(ex, beta, seed=2)

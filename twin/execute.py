@@ -36,7 +36,7 @@ RATE_HZ = 100.0
 #: Away from grasps, releases and falls the world is updated every COARSE samples.
 COARSE = 10
 #: Hand-over point: ring centre above the board centre (m).
-CENTER_Z = 0.045
+CENTER_Z = 0.032
 #: Ring centre above a peg tip when it is let go (m), and extraction lift (m).
 DROP_ABOVE_TIP = 0.006
 EXTRACT_LIFT = 0.03
