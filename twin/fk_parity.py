@@ -44,8 +44,11 @@ class ParityStats:
 
     def to_dict(self) -> dict:
         """The JSON entry: every figure, no per-sample array."""
-        return {f.name: getattr(self, f.name) for f in fields(self) if not isinstance(getattr(self, f.name), np.ndarray)}
+        return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in _PER_SAMPLE}
 
+
+_PER_SAMPLE = frozenset({"time", "position_error_mm", "orientation_error_mrad", "tolerant_position_error_mm",
+                         "tolerant_orientation_error_mrad"})
 
 #: The acceptance bounds of FK parity.
 BOUND_MM, BOUND_MRAD = 0.1, 1.0
