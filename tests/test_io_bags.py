@@ -185,3 +185,63 @@ def test_vectorised_ros1_writer_equals_rosbags_writer(tmp_path, example):
     bag.close()
     back = read_recording(tmp_path / "ours.bag", labels=False)
     np.testing.assert_array_equal(back.arms["PSM1"].joints, trace.arms["PSM1"].joints)
+
+
+def _ros1_bag(path, topics):
+    """A ROS 1 bag written by rosbags from {topic: (msgtype, [(log ns, msg), ...])}."""
+    from rosbags.rosbag1 import Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    ts = get_typestore(Stores.ROS1_NOETIC)
+    with Writer(path) as w:
+        for topic, (mt, msgs) in topics.items():
+            c = w.add_connection(topic, mt, typestore=ts)
+            for ns, m in msgs:
+                w.write(c, ns, ts.serialize_ros1(m, mt))
+    return path
+
+
+def test_dvrk_1x_topics_transform_stamped_and_jaw_in_the_joint_state(tmp_path):
+    import dataclasses
+
+    from rosbags.typesys import Stores, get_typestore
+
+    ts = get_typestore(Stores.ROS1_NOETIC)
+    T = ts.types
+    n, e = 30, 1_500_000_000 * 10**9
+    names = [*JOINT_NAMES_LEGACY, "jaw"]
+    js, tf = [], []
+    for i in range(n):
+        st = stamp_msg(ts, e + i * 5_000_000)
+        m = joint_state(ts, st, names, 7)
+        js.append((e + i * 5_000_000, dataclasses.replace(m, position=np.arange(7) * 0.1 + i * 1e-3)))
+        frame = "base" if i < 20 else "base_renamed"  # the frame id changes: the fast path must refuse it
+        tr_ = T["geometry_msgs/msg/Transform"](translation=T["geometry_msgs/msg/Vector3"](x=0.01 * i, y=0.0, z=-0.1),
+                                               rotation=T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=-1.0))
+        tf.append((e + i * 5_000_000 + 300_000, T["geometry_msgs/msg/TransformStamped"](
+            header=dataclasses.replace(m.header, frame_id=frame, stamp=stamp_msg(ts, e + i * 5_000_000 + 300_000)),
+            child_frame_id="tool", transform=tr_)))
+    p = _ros1_bag(tmp_path / "old.bag", {"/dvrk/PSM1/state_joint_current": ("sensor_msgs/msg/JointState", js),
+                                         "/dvrk/PSM1/position_cartesian_current": ("geometry_msgs/msg/TransformStamped", tf)})
+    tr = read_recording(p)
+    a = tr.arms["PSM1"]
+    assert tr.source.dvrk_version == "1.x"
+    assert tr.source.used_topics == {"PSM1/joints": "/dvrk/PSM1/state_joint_current",
+                                     "PSM1/cp": "/dvrk/PSM1/position_cartesian_current"}
+    np.testing.assert_allclose(a.joints[5], np.arange(6) * 0.1 + 5e-3)
+    np.testing.assert_allclose(a.jaw, 0.6 + np.arange(n) * 1e-3)
+    np.testing.assert_allclose(a.position[:, 0], 0.01 * np.arange(n))
+    np.testing.assert_allclose(a.orientation, np.tile([0, 0, 0, -1.0], (n, 1)))
+    assert tr.source.pairing_max_offset_s == pytest.approx(0.0003)
+    assert tr.source.missing == ("PSM2: arm absent",)
+
+
+def test_ros2_sqlite3_folder_round_trip(tmp_path, example):
+    trace, _ = example
+    out = write_recording(trace, tmp_path / "sq", fmt="ros2-sqlite3")
+    assert (out / "metadata.yaml").exists() and list(out.glob("*.db3"))
+    back = read_recording(out)
+    assert back.source.format == "ros2-sqlite3"
+    np.testing.assert_array_equal(back.arms["PSM2"].local_position, trace.arms["PSM2"].local_position)
+    assert back.segments == trace.segments  # the sidecar of a folder: sq.labels.json
+    assert (tmp_path / "sq.labels.json").exists()
