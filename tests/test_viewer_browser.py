@@ -201,3 +201,28 @@ def test_play_button_advances_time_at_the_chosen_speed(page):
     # starts the clock; software-rendered frames are slow)
     assert 2 * elapsed < s["t"] - 2.0 <= 4 * elapsed + 1e-6, (s["t"], elapsed)
     Select(d.find_element("id", "speed")).select_by_value("1")
+
+
+def test_camera_presets_and_timeline_zoom(page):
+    from selenium.webdriver.support.ui import Select
+
+    from twin.scene import default_scene
+
+    d = page["driver"]
+    scene = default_scene()
+    cam = scene.board_from_camera[:3, 3]
+    d.find_element("xpath", "//span[@id='cameras']/button[text()='camera']").click()
+    pos = d.execute_script("return window.ringseg.viewer.camera.position.toArray()")
+    assert np.allclose(pos, [cam[0], cam[2], -cam[1]], atol=1e-5)  # three.js is y up (orbit pole clamp ~1e-7)
+    d.find_element("xpath", "//span[@id='cameras']/button[text()='PSM2']").click()
+    s = d.execute_script("return window.ringseg.seek(7.0) && window.ringseg.state()")
+    target = d.execute_script("return window.ringseg.viewer.controls.target.toArray()")
+    p = s["jaw_pivot"]["PSM2"]
+    assert np.allclose(target, [p[0], p[2], -p[1]], atol=1e-6)  # the arm preset follows its jaw pivot
+    d.find_element("xpath", "//span[@id='cameras']/button[text()='overview']").click()
+    Select(d.find_element("id", "zoom")).select_by_value("16")
+    d.execute_script("window.ringseg.seek(15.0)")
+    widths = d.execute_script("const t = document.querySelector('#timeline .lanes-scroll');"
+                              "return [t.querySelector('.lanes').scrollWidth, t.clientWidth, t.scrollLeft]")
+    assert widths[0] > 10 * widths[1] and widths[2] > 0
+    Select(d.find_element("id", "zoom")).select_by_value("1")

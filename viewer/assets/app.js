@@ -206,6 +206,7 @@
     $("slider").value = t;
     $("time").textContent = t.toFixed(2) + " s";
     cursor.style.left = (100 * (t - t0) / Math.max(1e-9, t1 - t0)) + "%";
+    keepCursorInView();
     showLabels(writeState());
     showRingStatus();
     viewer.set_dirty();
@@ -346,8 +347,23 @@
     cursorLane.className = "cursor-lane";
     cursorLane.appendChild(cursor);
     lanes.appendChild(cursorLane);
-    timeline.appendChild(lanes);
+    el("div", "lanes-scroll", null, timeline).appendChild(lanes);
     timeline.appendChild(legend);
+  }
+
+  // zoom: the lanes get wider than the panel, which scrolls; the cursor is kept in view
+  let zoom = 1;
+  function setZoom(z) {
+    zoom = Math.max(1, Number(z) || 1);
+    timeline.querySelector(".lanes").style.width = (100 * zoom) + "%";
+    keepCursorInView(true);
+  }
+  function keepCursorInView(center) {
+    if (zoom === 1) return;
+    const lanes = timeline.querySelector(".lanes"), box = timeline.querySelector(".lanes-scroll");
+    const x = 120 + (lanes.clientWidth - 120) * (t - t0) / Math.max(1e-9, t1 - t0);
+    const left = box.scrollLeft, w = box.clientWidth;
+    if (center || x < left + 130 || x > left + w - 20) box.scrollLeft = x - w / 2;
   }
 
   // ---- gallery ----
@@ -407,6 +423,7 @@
     slider.addEventListener("input", () => { playlist = null; seek(Number(slider.value)); });
     $("play").addEventListener("click", () => { playlist = null; if (!playing && t >= t1) seek(t0); setPlaying(!playing); });
     $("speed").addEventListener("change", (e) => { speed = Number(e.target.value); });
+    $("zoom").addEventListener("change", (e) => setZoom(e.target.value));
     if (snaps.length) {
       const lab = el("label", "", null, $("controls"));
       const cb = el("input", "", null, lab);
