@@ -77,6 +77,9 @@ def bench_render(renders: int) -> camera.RGBDFrame:
         seg_wall, _ = _timed(lambda: w.render(with_segmentation=True), max(3, renders // 5))
         noisy_wall, _ = _timed(lambda: w.render(noise=camera.DepthNoise(), seed=1), max(3, renders // 5))
         frame = w.render()
+        for arm in w.robots:
+            w.set_arm(arm, np.zeros(6), 0.5)  # instruments pulled back to the RCM: out of the view
+        parked, parked_cpu = _timed(w.render, renders)
     with World(scene) as empty:
         import pybullet as pb
 
@@ -87,7 +90,8 @@ def bench_render(renders: int) -> camera.RGBDFrame:
     print(f"render 640x480 RGB + depth + ids (ER_TINY_RENDERER): median {1000 * wall:.1f} ms wall "
           f"({1000 * cpu:.1f} ms CPU) [target <= 25 ms]; with segmentation {1000 * seg_wall:.1f} ms, with depth "
           f"noise {1000 * noisy_wall:.1f} ms; empty-world baseline {1000 * base_wall:.1f} ms "
-          f"(scene/empty = {wall / base_wall:.1f})")
+          f"(scene/empty = {wall / base_wall:.1f}); arms parked out of view {1000 * parked:.1f} ms wall "
+          f"({1000 * parked_cpu:.1f} ms CPU)")
     return frame
 
 
