@@ -215,3 +215,15 @@ def test_release_off_centre_over_a_peg_still_threads_it(scene):
         assert _settle(w, "PSM1", above, "red") == "peg:yellow"
         pose = w.ring_states()["red"][0]
         assert pose[2, 3] < scene.peg_height and np.linalg.norm(pose[:2, 3] - yellow[:2]) < 0.010
+
+
+def test_ring_physics_is_deterministic(scene):
+    finals = []
+    for _ in range(2):
+        with World(scene) as w:
+            top = _pick_red(w)
+            away = np.array([-0.04, 0.02, top[2]])
+            _path(w, "PSM1", top, away, 0.1, n=5)
+            _settle(w, "PSM1", away, "red")
+            finals.append(w.ring_states()["red"][0])
+    assert np.array_equal(finals[0], finals[1])
