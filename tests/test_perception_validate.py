@@ -77,3 +77,20 @@ def test_perceive_cli_end_to_end(recording, tmp_path, capsys):
     assert main(["perceive", str(recording), "--at", "1e6", "--out", str(tmp_path / "q")]) == 2
     assert "outside the recording" in capsys.readouterr().err
     assert not (tmp_path / "q" / "perception.json").exists()
+
+
+@pytest.mark.slow
+def test_perceive_recorded_camera_topics(tmp_path, capsys):
+    """--frames recorded: the recording's own colour/depth/camera-info topics, the scene's camera pose."""
+    rec = tmp_path / "cam.bag"
+    assert main(["simulate", "--scenario", "simultaneous", "--seed", "1", "--frames-hz", "0.5", "--out", str(rec)]) == 0
+    out = tmp_path / "p"
+    assert main(["perceive", str(rec), "--frames", "recorded", "--at", "2.0", "6.0", "--out", str(out),
+                 "--no-images"]) == 0
+    res = json.loads((out / "perception.json").read_text())
+    assert res["ring_center_error_mm"]["max"] < 2.0 and res["peg_tip_error_mm"]["max"] < 2.0
+    assert res["detection"]["recall"] == 1.0
+    assert not (out / "frames").exists()
+    # a time with no camera frame near it names the topic
+    assert main(["perceive", str(rec), "--frames", "recorded", "--at", "5.0", "--out", str(tmp_path / "q")]) == 2
+    assert "/camera/color/image_raw" in capsys.readouterr().err
