@@ -110,9 +110,10 @@ def run(args: argparse.Namespace) -> int:
                             "into a temporary folder, then read back")
     else:
         desc = describe(read_recording(args.recording, **kwargs))
-    if args.json:
-        json.dump(desc, sys.stdout, indent=2, allow_nan=False)
-        sys.stdout.write("\n")
-    else:
-        sys.stdout.write(format_description(desc))
+    text = json.dumps(desc, indent=2, allow_nan=False) + "\n" if args.json else format_description(desc)
+    try:
+        sys.stdout.write(text)
+        sys.stdout.flush()
+    except BrokenPipeError:  # `ringseg info x | head`: the reader left, nothing is wrong
+        sys.stdout = None  # type: ignore[assignment]
     return 0
