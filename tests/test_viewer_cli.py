@@ -87,6 +87,7 @@ def test_page_from_a_replayed_recording_in_chromium(made):
                 e = d.execute_script("return window.ringseg.project(arguments[0])",
                                      [pos[0] + scene.ring_radius, pos[1], pos[2]])
                 windows[color] = (c, float(np.hypot(e[0] - c[0], e[1] - c[1])))
+        titles = [e.get_attribute("title") for e in d.find_elements("css selector", ".band.identified .seg")]
         d.find_element("id", "perception").click()  # the overlay: the latest snapshot at or before T_SEEK
         with_overlay = json.loads(d.find_element("id", "ringseg-state").get_attribute("textContent"))
         overlay_text = d.find_element("id", "perception-info").text
@@ -105,6 +106,9 @@ def test_page_from_a_replayed_recording_in_chromium(made):
         norm = np.linalg.norm(win, axis=-1) + 1e-9
         mask = ((win @ ref) / (norm * np.linalg.norm(ref)) > 0.97) & (norm > 0.75 * 255 * np.linalg.norm(ref))
         assert mask.sum() >= 20, f"{color} ring: {mask.sum()} pixels of its colour within {h} px of {x:.0f},{y:.0f}"
+    # tooltips carry the result's distance of each identified segment
+    n_ident = sum(len(s_["arms"]) or 2 for s_ in result["segments"])
+    assert len(titles) == n_ident and all("distance " in x for x in titles)
     # the twin's ring states at that time agree with what the page draws
     assert set(s["ring_status"]) == {"red", "green", "blue", "yellow"}
     for color, st in s["ring_status"].items():

@@ -12,7 +12,7 @@ import base64
 import html
 import json
 import re
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -48,6 +48,7 @@ class PageInput:
         subtitle: a second header line (e.g. the result file's name).
         fps: animation frame rate (<= 30).
         perception: optional perception snapshots (:mod:`viewer.perception`).
+        notes: ``(arm, start, end) -> text`` shown in identified segments' tooltips (distance, fluents).
     """
 
     title: str
@@ -59,6 +60,7 @@ class PageInput:
     subtitle: str = ""
     fps: float = MAX_FPS
     perception: Sequence[Snapshot] = ()
+    notes: Mapping[tuple[str, float, float], str] | None = None
 
 
 def _ext_default(obj: Any) -> Any:
@@ -117,7 +119,7 @@ def build_model(inp: PageInput) -> tuple[dict[str, Any], list[dict[str, Any]], b
         "animation": index,
         "arms": arms_json,
         "scene": scene_spec(inp.scene),
-        "timeline": build_timeline(arm_names, inp.identified, inp.truth),
+        "timeline": build_timeline(arm_names, inp.identified, inp.truth, inp.notes),
         "gallery": build_gallery(inp.identified, inp.truth),
         "perception": overlay_info,
         "ring_status": {c: status_runs(inp.motion.time, st) for c, st in inp.motion.ring_status.items()},

@@ -31,11 +31,22 @@ def _same_recording(name: str, recording: str | Path) -> bool:
     return p.name == rec.name
 
 
+def segment_note(s: dict[str, Any]) -> str:
+    """A one-line note of a result segment's ``distance`` and ``fluents`` (for the timeline's tooltips)."""
+    parts = []
+    if isinstance(s.get("distance"), (int, float)) and not isinstance(s.get("distance"), bool):
+        parts.append(f"distance {float(s['distance']):.3g}")
+    if isinstance(s.get("fluents"), list):
+        parts.append("fluents: " + (", ".join(str(f) for f in s["fluents"]) or "none"))
+    return "; ".join(parts)
+
+
 def parse_result(obj: Any, where: str, recording: str | Path,
-                 all_arms: Sequence[str] = ("PSM1", "PSM2")) -> tuple[Segment, ...]:
+                 all_arms: Sequence[str] = ("PSM1", "PSM2"), notes: dict | None = None) -> tuple[Segment, ...]:
     """The segments of ``recording`` in a decoded result object, validated field by field.
 
-    ``all_arms``: the arms a segment with an empty ``arms`` list is given to.
+    ``all_arms``: the arms a segment with an empty ``arms`` list is given to. ``notes``, when given, is
+    filled with ``(arm, start, end) -> note`` (:func:`segment_note`).
     """
     if not isinstance(obj, dict) or not isinstance(obj.get("segments"), list):
         raise InputFileError(where, 'expected a JSON object with a "segments" list')
@@ -62,7 +73,10 @@ def parse_result(obj: Any, where: str, recording: str | Path,
         if not isinstance(action, str) or not action:
             raise InputFileError(f"{key}.action", f"expected an action id, got {action!r}")
         if _same_recording(rec, recording):
-            out.extend(Segment(float(s["start"]), float(s["end"]), a, action) for a in (arms or all_arms))
+            for a in arms or all_arms:
+                out.append(Segment(float(s["start"]), float(s["end"]), a, action))
+                if notes is not None:
+                    notes[(a, float(s["start"]), float(s["end"]))] = segment_note(s)
     if not out and names:
         raise InputFileError(where, f"no segment of recording {str(recording)!r} "
                              f"(recordings in the result: {', '.join(sorted(names))})")
@@ -70,7 +84,7 @@ def parse_result(obj: Any, where: str, recording: str | Path,
 
 
 def read_result(path: str | Path, recording: str | Path,
-                all_arms: Sequence[str] = ("PSM1", "PSM2")) -> tuple[Segment, ...]:
+                all_arms: Sequence[str] = ("PSM1", "PSM2"), notes: dict | None = None) -> tuple[Segment, ...]:
     """Identified segments of ``recording`` from the result file ``path`` (:class:`InputFileError` if bad)."""
     path = Path(path)
     try:
@@ -79,4 +93,4 @@ def read_result(path: str | Path, recording: str | Path,
         raise InputFileError(path, "result file not found") from None
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise InputFileError(path, f"not valid JSON ({exc})") from None
-    return parse_result(obj, str(path), recording, all_arms)
+    return parse_result(obj, str(path), recording, all_arms, notes)

@@ -64,26 +64,31 @@ def label_at(segments: Iterable[Segment] | None, arm: str, t: float) -> str:
     return best.action if best is not None else NO_LABEL
 
 
-def _band(segments: Sequence[Segment], arm: str, status) -> list[dict[str, Any]]:
+def _band(segments: Sequence[Segment], arm: str, status, notes: Mapping | None = None) -> list[dict[str, Any]]:
     out = []
     for s in sorted((s for s in segments if s.arm == arm), key=lambda s: s.start):
-        out.append({"start": s.start, "end": s.end, "action": s.action,
-                    "object": s.object, "color": s.color, "status": status(s)})
+        d = {"start": s.start, "end": s.end, "action": s.action, "object": s.object, "color": s.color,
+             "status": status(s)}
+        note = (notes or {}).get((s.arm, s.start, s.end))
+        if note:
+            d["note"] = note
+        out.append(d)
     return out
 
 
 def build_timeline(arms: Sequence[str], identified: Sequence[Segment] | None,
-                   truth: Sequence[Segment] | None) -> dict[str, Any]:
+                   truth: Sequence[Segment] | None, notes: Mapping | None = None) -> dict[str, Any]:
     """Bands for the page: ``{"arms": [...], "bands": [{"arm", "kind", "segments": [...]}], "colors"}``.
 
     ``kind`` is ``identified`` or ``true``; a band is present only when its segments are given.
-    Segment dicts carry start, end (s), action, object, color and status.
+    Segment dicts carry start, end (s), action, object, color and status, and ``note`` where ``notes``
+    (``(arm, start, end) -> text``, identified segments) has one.
     """
     bands: list[dict[str, Any]] = []
     for arm in arms:
         if identified is not None:
             bands.append({"arm": arm, "kind": "identified",
-                          "segments": _band(identified, arm, lambda s: identified_status(s, truth))})
+                          "segments": _band(identified, arm, lambda s: identified_status(s, truth), notes)})
         if truth is not None:
             bands.append({"arm": arm, "kind": "true",
                           "segments": _band(truth, arm, lambda s: true_status(s, identified))})

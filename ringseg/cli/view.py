@@ -99,7 +99,7 @@ def snapshots(rep: Any, scene: Any) -> list:
 
 
 def build_input(recording: str | Path, trace: Any, scene: Any, replay: Any, identified, fps: float,
-                subtitle: str = "", perception: list | tuple = ()):
+                subtitle: str = "", perception: list | tuple = (), notes: dict | None = None):
     """The :class:`viewer.page.PageInput` of a replayed trace (arms from the URDF, rings from the replay)."""
     from twin.robot import JAW_PIVOT_LINK, PSM_URDF
     from viewer.animation import Motion, resample
@@ -126,7 +126,8 @@ def build_input(recording: str | Path, trace: Any, scene: Any, replay: Any, iden
                     rings={c: np.asarray(v, float) for c, v in replay.rings.items()},
                     ring_status=dict(getattr(replay, "ring_status", {}) or {}))
     return PageInput(title=Path(recording).name, subtitle=subtitle, motion=motion, scene=scene_geometry(scene),
-                     arms=models, identified=identified, truth=trace.segments, fps=fps, perception=perception)
+                     arms=models, identified=identified, truth=trace.segments, fps=fps, perception=perception,
+                     notes=notes)
 
 
 def _check(args: argparse.Namespace) -> None:
@@ -161,14 +162,15 @@ def run(args: argparse.Namespace) -> int:
     trace = read_recording(args.recording)
     scene = scene_for_recording(args.recording, args.scene)
     arms = tuple(dict.fromkeys(list(scene.board_from_rcm) + list(trace.arms)))
-    identified = read_result(args.result, args.recording, arms) if args.result else None
+    notes: dict = {}
+    identified = read_result(args.result, args.recording, arms, notes) if args.result else None
     times = changepoints(identified if identified is not None else trace.segments,
                          float(trace.time[0]), float(trace.time[-1]), args.perception)
     stage("replaying in the twin" + (f", rendering {len(times)} frames" if times else ""))
     rep = replay(trace, scene, render_at=times)
     inp = build_input(args.recording, trace, scene, rep, identified, args.fps,
                       subtitle=Path(args.result).name if args.result else "",
-                      perception=snapshots(rep, scene) if times else ())
+                      perception=snapshots(rep, scene) if times else (), notes=notes)
     stage(f"writing {args.out}")
     out = write_page(args.out, inp)
     print(out)

@@ -299,6 +299,7 @@
     if (s.object) parts.push(s.object + (s.color ? " " + s.color : ""));
     parts.push(s.start.toFixed(2) + "-" + s.end.toFixed(2) + " s");
     if (s.status !== "ok") parts.push(s.status);
+    if (s.note) parts.push(s.note);
     return parts.join(" | ");
   }
   function buildTimeline() {
