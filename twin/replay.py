@@ -87,7 +87,8 @@ def replay(trace: Trace, scene: Scene, *, progress: bool = True, render_at: Sequ
     Arms are driven from ``ArmTrace.joints`` and ``ArmTrace.jaw`` (no jaw: the ring rules never fire for
     that arm). ``render_at`` times (s, within the recording, else :class:`ParameterError` before any
     work) are rendered with the joints interpolated linearly between the neighbouring samples and the
-    rings as at the sample before; ``noise``/``seed``/``with_segmentation`` as :meth:`World.render`.
+    rings as at the sample before; ``noise``/``with_segmentation`` as :meth:`World.render`, the k-th frame's
+    noise seeded by ``seed + k``.
     """
     times = check_times(trace, render_at)
     arms, missing, ignored = driven_arms(trace, scene)
@@ -134,7 +135,8 @@ def replay(trace: Trace, scene: Scene, *, progress: bool = True, render_at: Sequ
             rows.append(len(snap) - 1)
             while pending and (i == n - 1 or pending[0] < t[i + 1]):
                 at = pending.pop(0)
-                frames[at] = _render_between(world, trace, arms, joints, jaws, i, at, noise, seed, with_segmentation)
+                k_seed = None if seed is None else seed + len(frames)  # each frame its own noise, reproducibly
+                frames[at] = _render_between(world, trace, arms, joints, jaws, i, at, noise, k_seed, with_segmentation)
     rows_ = np.asarray(rows, dtype=int)
     for c in scene.layout:
         table = np.array([list(s[c][0]) + list(s[c][1]) for s in snap])
