@@ -93,7 +93,9 @@ def test_fallen_ring_drops_by_physics_and_is_picked_up_from_the_base(runs):
     k = next(i for i, s in enumerate(segs) if s.action == "move_peg" and segs[i + 1].action == "move_ring")
     ring = segs[k].color
     assert [s.action for s in segs[k + 1:k + 5]] == ["move_ring", "grasp", "move_peg", "release"]
-    assert any(i == k and r == ring and got == "base" for i, r, _, got in ex.checks)
+    checks = {(i, r): got for i, r, _, got in ex.checks}
+    assert checks[(k, ring)] == "base"  # fallen by the twin's physics, at rest
+    assert checks[(k + 1, ring)] == "base" and checks[(k + 2, ring)] == f"held:{segs[k + 2].arm}"
     # during the slip the jaw opened above pi/8 in the middle of the move
     jaw = ex.trace.arms[segs[k].arm].jaw[int(segs[k].start * 100):int(segs[k].end * 100)]
     assert jaw[0] < np.pi / 8 < jaw[-1]

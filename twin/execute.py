@@ -450,12 +450,16 @@ def _run_sequential(run: _Runner, actions: list[Action], scenario: Scenario) -> 
             prev = act
             if slipped:
                 slip_pending = None
-                layout = run.layout_now()
-                if isinstance(layout[act.ring], str):
-                    raise ExecutionError(f"ring {act.ring}", f"expected to fall on the base, rests on {layout[act.ring]}")
-                run.check({act.ring: "base"})
+                layout = run.layout_now()  # where the twin's physics put it: the base (or, rarely, a peg)
+                for ring, (_, st) in run.world.ring_states().items():
+                    if st.startswith("held:"):
+                        raise ExecutionError(f"ring {ring}", f"expected no ring held after the slip, found {st}")
                 run._base_rings = {r for r, w in layout.items() if not isinstance(w, str)}
                 actions = plan(layout, scene.pegs, ay, open_grippers=False, last_arm=act.arm, rng=run.rng)
+                # what the labels that follow imply: picked up again from the base (no extract) or from a peg
+                again = [a for a in actions if a.ring == act.ring]
+                run.check({act.ring: "base" if not any(a.action == "extract" for a in again[:3])
+                           else f"peg:{layout[act.ring]}"})
                 replan = True
                 break
             run.check(expected)
