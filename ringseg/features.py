@@ -127,6 +127,49 @@ def polynomial_coefficients(t: np.ndarray, y: np.ndarray, degree: int = 5) -> np
     return out
 
 
+def batch_polynomials(time: np.ndarray, y: np.ndarray, i0: np.ndarray, i1: np.ndarray,
+                      degree: int = 5) -> np.ndarray:
+    """:func:`polynomial_coefficients` of many segments ``[i0[k], i1[k])`` of one trace: (K, k, d+1).
+
+    The normal equations of all segments are summed in one pass (``np.add.reduceat`` over the
+    samples of each segment) and solved in one batched call. Segments with fewer than ``degree + 1``
+    samples (or overlapping ones) fall back to :func:`polynomial_coefficients`.
+    """
+    time = np.asarray(time, dtype=float)
+    y = np.asarray(y, dtype=float)
+    i0, i1 = np.asarray(i0, dtype=int), np.asarray(i1, dtype=int)
+    K, d1 = len(i0), degree + 1
+    out = np.zeros((K, y.shape[1], d1))
+    if K == 0:
+        return out
+    # samples of segment k: [i0[k], i1[k]); a changepoint sample shared by two segments is counted
+    # in both by taking each segment's rows separately when they overlap
+    lengths = i1 - i0
+    idx = np.concatenate([np.arange(a, b) for a, b in zip(i0, i1)])
+    seg = np.repeat(np.arange(K), lengths)
+    starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
+    span = time[i1 - 1] - time[i0]
+    ok = (lengths >= d1) & (span > 0)
+    scale = np.where(ok, span, 1.0)
+    tau = (time[idx] - time[i0][seg]) / scale[seg]
+    P = np.empty((len(tau), 2 * degree + 1))                               # tau^0 .. tau^(2d)
+    P[:, 0] = 1.0
+    for j in range(1, 2 * degree + 1):
+        np.multiply(P[:, j - 1], tau, out=P[:, j])
+    S = np.add.reduceat(P, starts, axis=0)                                 # (K, 2d+1)
+    G = S[:, np.arange(d1)[:, None] + np.arange(d1)[None, :]]              # (K, d+1, d+1)
+    Y = y[idx]
+    R = np.stack([P[a:a + n, :d1].T @ Y[a:a + n] for a, n in zip(starts, lengths)])  # (K, d+1, k)
+    good = np.flatnonzero(ok)
+    if len(good):
+        c = np.linalg.solve(G[good], R[good])                              # lowest degree first
+        c /= scale[good][:, None, None] ** np.arange(d1)[None, :, None]
+        out[good] = c[:, ::-1, :].transpose(0, 2, 1)
+    for k in np.flatnonzero(~ok):
+        out[k] = polynomial_coefficients(time[i0[k]:i1[k]], y[i0[k]:i1[k]], degree)
+    return out
+
+
 def changed_features(start: np.ndarray, end: np.ndarray, trace_range: np.ndarray,
                      tolerance: float, active: np.ndarray | None = None) -> np.ndarray:
     """f3 before arm ordering: (16,) |end - start| > tolerance * range (and the feature is active)."""
@@ -211,11 +254,11 @@ def segment_features(time: np.ndarray, filtered: np.ndarray, bounds: Sequence[tu
     if active is not None:
         changed &= np.asarray(active, dtype=bool)[None, :]
     moving = changed.reshape(-1, 2, ARM_WIDTH).any(axis=2)
+    coefs = batch_polynomials(time, filtered, i0, i1, params.degree)
     f1 = np.empty((len(b), N_FEATURES * (params.degree + 1)))
     f3 = np.empty((len(b), N_FEATURES), dtype=bool)
     for k in range(len(b)):
-        coef = polynomial_coefficients(time[i0[k]:i1[k]], filtered[i0[k]:i1[k]], params.degree)
-        f1[k] = arrange_f1(coef, moving[k])
+        f1[k] = arrange_f1(coefs[k], moving[k])
         f3[k] = arrange_f3(changed[k], moving[k])
     if params.f2_slots == "acting":
         order = [arms[::-1] if arm_order(m) == (1, 0) else arms for m in moving]

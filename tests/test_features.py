@@ -113,3 +113,16 @@ def test_feature_parameters_are_checked():
     t, v = _trace()
     with pytest.raises(ParameterError, match="one fluent set per segment"):
         segment_features(t, v, [(0.0, 2.0)], [])
+
+
+def test_batch_polynomials_match_one_by_one():
+    rng = np.random.default_rng(3)
+    t = np.arange(0.0, 8.0, 0.01)
+    y = np.cumsum(rng.normal(size=(len(t), 3)), axis=0) * 0.01
+    i0, i1 = np.array([0, 150, 151, 400, 796]), np.array([151, 401, 155, 800, 800])
+    from ringseg.features import batch_polynomials
+
+    got = batch_polynomials(t, y, i0, i1, 5)
+    for k in range(len(i0)):
+        want = polynomial_coefficients(t[i0[k]:i1[k]], y[i0[k]:i1[k]], 5)
+        assert np.allclose(got[k], want, rtol=1e-6, atol=1e-9)
