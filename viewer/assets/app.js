@@ -107,6 +107,7 @@
   for (const c of JSON.parse($("ringseg-commands").textContent)) viewer.handle_command_bytearray(bytesFromBase64(c));
   const node = (path) => viewer.scene_tree.find(path);
 
+  for (const a of model.arms) for (const j of a.joints) j.origin = Float64Array.from(j.origin);
   const arms = model.arms.map((a) => ({
     spec: a,
     base: Float64Array.from(a.base),
@@ -137,7 +138,7 @@
       if (j.mimic) v = j.mimic.multiplier * (values[j.mimic.joint] || 0) + j.mimic.offset;
       else if (j.name in values) v = values[j.name];
       values[j.name] = v;
-      T[j.child] = mul(mul(T[j.parent], Float64Array.from(j.origin)), jointMotion(j.type, j.axis, v));
+      T[j.child] = mul(mul(T[j.parent], j.origin), jointMotion(j.type, j.axis, v));
     }
     for (const l in arm.nodes) { arm.nodes[l].set_transform(T[l]); arm.nodes[l].object.visible = true; }
   }
