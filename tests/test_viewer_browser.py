@@ -226,3 +226,14 @@ def test_camera_presets_and_timeline_zoom(page):
                               "return [t.querySelector('.lanes').scrollWidth, t.clientWidth, t.scrollLeft]")
     assert widths[0] > 10 * widths[1] and widths[2] > 0
     Select(d.find_element("id", "zoom")).select_by_value("1")
+
+
+def test_hash_changes_seek_and_out_of_range_times_clamp(page):
+    from selenium.webdriver.support.ui import WebDriverWait
+
+    d = page["driver"]
+    t_end = float(page["input"].motion.time[-1])
+    for hash_, expected in (("#t=7.25", 7.25), ("#t=999", t_end), ("#t=-3", 0.0), ("#t=nonsense", 0.0)):
+        d.execute_script("location.hash = arguments[0]", hash_)
+        WebDriverWait(d, 5, poll_frequency=0.02).until(lambda dr: abs(_state(dr)["t"] - expected) < 1e-9)
+    assert browser.console_errors(d) == []

@@ -57,6 +57,7 @@ def _labels_from_result(result: dict, t: float, arms=("PSM1", "PSM2")) -> dict:
     return out
 
 
+@pytest.mark.browser
 def test_page_from_a_replayed_recording_in_chromium(made):
     import cv2
 
