@@ -59,12 +59,17 @@ def _set_ring_poses(world, ring_rows: dict[str, np.ndarray]) -> None:
                                            physicsClientId=world.client)
 
 
-def _visibility(empty_world, seg, ring_rows) -> dict[str, float]:
-    """Object id -> visible pixels / pixels with no arm in the view (rings placed as in the frame)."""
-    _set_ring_poses(empty_world, ring_rows)
-    _, alone = empty_world.render(with_segmentation=True)
-    n_alone, n_vis = alone.visible(), seg.visible()
-    return {k: (n_vis.get(k, 0) / c if c else 0.0) for k, c in n_alone.items() if k.startswith(("ring:", "peg:"))}
+def _pixel_counts(world, ring_rows: dict[str, np.ndarray]) -> dict[str, int]:
+    """Object name -> pixels in a render of ``world`` with the rings placed at ``ring_rows``."""
+    _set_ring_poses(world, ring_rows)
+    _, seg = world.render(with_segmentation=True)
+    return seg.visible()
+
+
+def _visibility(seg, alone: dict[str, int]) -> dict[str, float]:
+    """Object id -> visible pixels in the frame / pixels with nothing else in the view."""
+    n_vis = seg.visible()
+    return {k: (n_vis.get(k, 0) / c if c else 0.0) for k, c in alone.items() if k.startswith(("ring:", "peg:"))}
 
 
 @dataclasses.dataclass
@@ -82,7 +87,8 @@ class FrameCase:
 def frames_at(trace, scene, times, *, noise: bool, seed: int, source: str = "twin", where: str = "recording"):
     """The :class:`FrameCase` list of ``trace`` at ``times`` (s): the twin replays the trace (truth,
     and the rendered frames for ``source="twin"``; ``"recorded"`` reads the recording's own RGB-D
-    topics, with the scene's camera pose)."""
+    topics, with the scene's camera pose). Visibility: an object's pixels in the frame over its pixels
+    rendered alone (a world without arms, the other rings moved away; pegs once, rings per frame)."""
     from ringseg.fluents import arm_states_at
     from ringseg.io import rgbd_frame_at
     from ringseg.progress import stage
@@ -95,7 +101,9 @@ def frames_at(trace, scene, times, *, noise: bool, seed: int, source: str = "twi
                  progress=None)
     calib = None if all(a.position is not None for a in trace.arms.values()) else scene.board_from_rcm
     cases = []
-    with World(dataclasses.replace(scene, board_from_rcm={})) as empty:
+    away = {c: np.array([10.0 + i, 10.0, -5.0, 0.0, 0.0, 0.0, 1.0]) for i, c in enumerate(res.rings)}
+    with World(dataclasses.replace(scene, board_from_rcm={})) as empty:  # no arms: nothing occludes
+        pegs_alone = {k: n for k, n in _pixel_counts(empty, away).items() if k.startswith("peg:")}
         for k, t in enumerate(times):
             i = max(0, int(np.searchsorted(res.time, t, side="right")) - 1)
             if source == "twin":
@@ -103,7 +111,10 @@ def frames_at(trace, scene, times, *, noise: bool, seed: int, source: str = "twi
                 if noise:  # independent noise per frame, seeded by (seed, frame index)
                     depth = DepthNoise().apply(frame.depth_m, np.random.default_rng([seed, k]))
                     frame = dataclasses.replace(frame, depth_m=depth)
-                visible = _visibility(empty, seg, {c: a[i] for c, a in res.rings.items()})
+                alone = dict(pegs_alone)
+                for c, a in res.rings.items():  # each ring alone (the others moved away)
+                    alone[f"ring:{c}"] = _pixel_counts(empty, {**away, c: a[i]}).get(f"ring:{c}", 0)
+                visible = _visibility(seg, alone)
             else:
                 frame = dataclasses.replace(rgbd_frame_at(trace, t), board_from_camera=scene.board_from_camera)
                 visible = None
@@ -136,6 +147,9 @@ def run(args: argparse.Namespace) -> int:
     from ringseg.progress import progress
     from twin.scene import scene_for_recording
 
+    import cv2
+
+    cv2.setNumThreads(1)  # small images: OpenCV's thread pool only adds waiting (ms_per_frame is wall time)
     out = Path(args.out)
     target = out / "perception.json"
     if target.exists() and not args.overwrite:
