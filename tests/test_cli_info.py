@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -28,8 +29,13 @@ def run(capsys, *argv):
 
 
 def bad(capsys, *argv, where, what):
-    """The CLI contract for bad input: exit 2, one line `error: <where>: <what>`, nothing on stdout."""
+    """The CLI contract for bad input: exit 2, one line `error: <where>: <what>`, nothing on stdout,
+    and no file created or changed beside the input."""
+    folder = Path(str(argv[0])).parent
+    before = {p: p.stat().st_mtime_ns for p in folder.rglob("*")} if folder.is_dir() else {}
     code, out, err = run(capsys, *argv)
+    if folder.is_dir():
+        assert {p: p.stat().st_mtime_ns for p in folder.rglob("*")} == before
     assert code == 2, err
     assert out == ""
     lines = err.strip().splitlines()

@@ -245,3 +245,15 @@ def test_ros2_sqlite3_folder_round_trip(tmp_path, example):
     np.testing.assert_array_equal(back.arms["PSM2"].local_position, trace.arms["PSM2"].local_position)
     assert back.segments == trace.segments  # the sidecar of a folder: sq.labels.json
     assert (tmp_path / "sq.labels.json").exists()
+
+
+def test_frames_come_from_the_current_file_after_it_is_rewritten(tmp_path, example):
+    import dataclasses
+
+    trace, frames = example
+    p = write_recording(trace, tmp_path / "run.bag", frames=frames)
+    first = rgbd_frame_at(read_recording(p), 0.0).rgb
+    brighter = [dataclasses.replace(f, rgb=255 - f.rgb) for f in frames]
+    write_recording(trace, p, frames=brighter)
+    again = rgbd_frame_at(read_recording(p), 0.0).rgb
+    np.testing.assert_array_equal(again, 255 - first)

@@ -67,22 +67,27 @@ class CameraIndexer:
                             times=seconds(stamps[order], origin_ns), encoding=self.encoding, loader=loader)
 
 
-_READERS: OrderedDict[str, Any] = OrderedDict()
+_READERS: OrderedDict[tuple, Any] = OrderedDict()
 
 
 def _reader(path: str) -> Any:
     """An open AnyReader for ``path``, kept open for later frames (at most 4 recordings at once)."""
     from ringseg.io.bags import open_bag  # local: bags imports nothing from here, keep it that way
 
-    if path not in _READERS:
+    try:
+        st = Path(path).stat()
+    except FileNotFoundError:
+        raise TopicError(path, "the recording is gone: camera frames are read from it when asked for") from None
+    key = (path, st.st_ino, st.st_mtime_ns, st.st_size)  # a file replaced since is opened afresh
+    if key not in _READERS:
         cm = open_bag(path)
         reader = cm.__enter__()
-        _READERS[path] = (cm, reader)
+        _READERS[key] = (cm, reader)
         while len(_READERS) > 4:
             old_cm, _ = _READERS.popitem(last=False)[1]
             old_cm.__exit__(None, None, None)
-    _READERS.move_to_end(path)
-    return _READERS[path][1]
+    _READERS.move_to_end(key)
+    return _READERS[key][1]
 
 
 class _Loader:
