@@ -138,6 +138,7 @@ class _Runner:
             p = np.array([rng.uniform(-0.01, 0.01), side * rng.uniform(0.035, 0.05), rng.uniform(0.05, 0.06)])
             self.arms[name] = _Arm(name, np.asarray(T, float), mo.ArmState(p, mo.tool_rotation(T, p, 0.3), 0.0),
                                    op, rng)
+        self.base_rings = {r for r, w in self.scene.layout.items() if not isinstance(w, str)}
         self.segments: list[Segment] = []
         self.actions: list[Action] = []
         self.checks: list[tuple[int, str, str, str]] = []
@@ -202,7 +203,15 @@ class _Runner:
         return np.append(d / max(np.linalg.norm(d), 1e-9), 0.0)
 
     def _grasp_point(self, arm: str, centre: np.ndarray, lift: float = 0.008) -> np.ndarray:
-        return centre + 0.6 * self.scene.ring_radius * self._toward(arm, centre) + np.array([0, 0, lift])
+        """Where the jaw pivot takes a ring: on the arm's side of the ring, clear of the peg through it."""
+        d = self._toward(arm, centre)
+        pegs = np.array([p[:2] for p in self.scene.pegs.values()])
+        for ang in (0.0, 0.6, -0.6, 1.2, -1.2):
+            c, s_ = np.cos(ang), np.sin(ang)
+            g = centre + 0.6 * self.scene.ring_radius * np.array([c * d[0] - s_ * d[1], s_ * d[0] + c * d[1], 0.0])
+            if np.min(np.linalg.norm(pegs - g[:2], axis=1)) > self.scene.peg_radius + 0.004:
+                break
+        return g + np.array([0.0, 0.0, lift])
 
     def _rot(self, arm: str, point: np.ndarray, bend: float = 0.5) -> np.ndarray:
         return mo.tool_rotation(self.arms[arm].T_rcm, point, bend, extra=self.rng.normal(0, 0.04, 3))
@@ -262,7 +271,7 @@ class _Runner:
         raise ExecutionError(act.action, "unknown action")
 
     def _was_on_base(self, ring: str) -> bool:
-        return getattr(self, "_base_rings", set()).__contains__(ring)
+        return ring in self.base_rings
 
     def run_action(self, act: Action, prev: Action | None, slip: bool = False) -> bool:
         """Perform ``act`` (sequentially); True when the ring slipped (``slip``) and the plan must be redone."""
@@ -406,7 +415,6 @@ def execute(scenario: Scenario, operator: str = "intermediate", seed: int = 0,
     ay = arm_y(scene)
     with World(scene) as world:
         run = _Runner(scenario, op, rng, world, frames_hz=frames_hz)
-        run._base_rings = {r for r, w in scene.layout.items() if not isinstance(w, str)}
         actions = plan(scene.layout, scene.pegs, ay, rng=rng)
         if scenario.simultaneous:
             per_arm: dict[str, list[Action]] = {}
@@ -454,7 +462,7 @@ def _run_sequential(run: _Runner, actions: list[Action], scenario: Scenario) -> 
                 for ring, (_, st) in run.world.ring_states().items():
                     if st.startswith("held:"):
                         raise ExecutionError(f"ring {ring}", f"expected no ring held after the slip, found {st}")
-                run._base_rings = {r for r, w in layout.items() if not isinstance(w, str)}
+                run.base_rings = {r for r, w in layout.items() if not isinstance(w, str)}
                 actions = plan(layout, scene.pegs, ay, open_grippers=False, last_arm=act.arm, rng=run.rng)
                 # what the labels that follow imply: picked up again from the base (no extract) or from a peg
                 again = [a for a in actions if a.ring == act.ring]
