@@ -80,12 +80,13 @@ def snapshots(rep: Any, scene: Any) -> list:
     """Perception snapshots of the frames the replay rendered: twin cloud, detection, truth."""
     from ringseg.errors import RingsegError
     from ringseg.perception.detect import config_for_scene, detect
+    from ringseg.progress import progress
     from twin.camera import frame_to_cloud
     from viewer.perception import Snapshot
 
     cfg = config_for_scene(scene)
     out = []
-    for t, frame in sorted(rep.frames.items()):
+    for t, frame in progress(sorted(rep.frames.items()), desc="perception", total=len(rep.frames)):
         frame = frame[0] if isinstance(frame, tuple) else frame
         i = max(0, int(np.searchsorted(rep.time, t, side="right")) - 1)
         try:
