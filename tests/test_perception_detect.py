@@ -148,3 +148,16 @@ def test_bad_configuration_raises(scene):
     bad = {**PerceptionConfig().hsv_ranges, "red": [((10, 0, 0), (5, 255, 255))]}
     with pytest.raises(ParameterError, match="red"):
         detect(frame, ring_radius=0.015, config=PerceptionConfig(hsv_ranges=bad))
+
+
+def test_detect_cloud_in_the_camera_frame(scene):
+    K, T = default_camera()
+    frame, _, _ = render_synthetic(scene, K, T, noise_m=NOISE, seed=9)
+    board = frame_to_cloud(frame, stride=2)
+    inv = np.linalg.inv(T)
+    cam = np.hstack([board[:, :3] @ inv[:3, :3].T + inv[:3, 3], board[:, 3:]])
+    det = detect_cloud(cam, ring_radius=scene.ring_radius, board_from_camera=T)
+    ring, peg = _errors(det, scene.truth())
+    assert len(ring) == 4 and len(peg) == 8 and ring.max() < 0.002 and peg.max() < 0.002
+    with pytest.raises(ParameterError, match="board_from_camera"):
+        detect_cloud(cam, ring_radius=scene.ring_radius, board_from_camera=np.eye(3))

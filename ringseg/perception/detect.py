@@ -255,16 +255,25 @@ def detect(frame: RGBDFrame, *, ring_radius: float, config: PerceptionConfig | N
 
 
 def detect_cloud(cloud: np.ndarray, *, ring_radius: float, config: PerceptionConfig | None = None,
-                 where: str = "cloud") -> Detection:
-    """Perceive an (n, 6) x y z r g b cloud already in the board frame (m, colours 0..255).
+                 board_from_camera: np.ndarray | None = None, where: str = "cloud") -> Detection:
+    """Perceive an (n, 6) x y z r g b cloud (m; colours 0..255, or 0..1).
 
-    The plate's outline cannot be checked against an image border here: p_b is the centre of the
-    board-coloured points' enclosing rectangle.
+    The cloud is in the board frame, or in the camera frame when ``board_from_camera`` (4, 4) is
+    given (then rings are also fitted by their residuals along the rays from the camera). Every point
+    is used (subsample the cloud to go faster). The plate's outline cannot be checked against an
+    image border here: p_b is the centre of the board-coloured points' enclosing rectangle.
     """
     t0 = time.perf_counter()
     cfg = config or PerceptionConfig()
     _check_config(cfg, ring_radius)
     a = check_cloud(cloud, where)
+    camera = None
+    if board_from_camera is not None:
+        T = np.asarray(board_from_camera, dtype=float)
+        if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+            raise ParameterError(f"{where}: board_from_camera", f"expected a finite (4, 4) transform, got {T.shape}")
+        a = np.hstack([a[:, :3] @ T[:3, :3].T + T[:3, 3], a[:, 3:]])
+        camera = T[:3, 3]
     hsv = to_hsv(np.clip(a[:, 3:6], 0, 255).astype(np.uint8))
     xyz = a[:, :3]
     by_colour = {}
@@ -275,7 +284,7 @@ def detect_cloud(cloud: np.ndarray, *, ring_radius: float, config: PerceptionCon
         pixels[colour] = int(m.sum())
     plate = xyz[color_mask(hsv, list(cfg.hsv_ranges["board"]))] if cfg.detect_base else None
     board = (plate, plate) if plate is not None else None
-    return _detect_points(by_colour, board, ring_radius, cfg, t0, pixels)
+    return _detect_points(by_colour, board, ring_radius, cfg, t0, pixels, camera=camera)
 
 
 def config_for_scene(scene, **overrides) -> PerceptionConfig:
