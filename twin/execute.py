@@ -222,7 +222,7 @@ class _Runner:
         arm, op, rng, rate = self.arms[act.arm], self.op, self.rng, RATE_HZ
         s = arm.state
         if act.action == "move_ring":
-            T_ring, status = self._ring(act.ring)
+            T_ring, _ = self._ring(act.ring)
             g = self._grasp_point(act.arm, T_ring[:3, 3])
             pause, dur = op.timing("move_ring", float(np.linalg.norm(g - s.p)), rng)
             return mo.move_to(s, g, self._rot(act.arm, g), dur, rate, op, rng, approach_m=0.02,

@@ -111,8 +111,8 @@ def plan(layout: Mapping[str, Location], pegs: Mapping[str, Sequence[float]], ar
         occupant = {loc: r for r, loc in state.items() if isinstance(loc, str)}
         free = [r for r in todo if r not in occupant]
         if free:
-            ring, dest = _choose(free, state, pegs, arm_y, last_arm, rng), None
-            dest = ring
+            ring = _choose(free, state, pegs, arm_y, last_arm, rng)
+            dest = ring  # the peg of its own colour
         else:  # every target is taken by another ring: park the first ring of the cycle
             ring = todo[0]
             dest = _parking_peg(ring, state, pegs, arm_y, set(occupant))
