@@ -145,12 +145,20 @@ def test_bad_inputs_exit_2_with_one_line_and_write_nothing(made, capsys, tmp_pat
         (["view", rec, "--out", str(tmp_path / "x.txt")], "--out"),
         (["view", str(tmp_path / "nope.bag"), "--out", str(out)], "no such recording"),
         (["view", rec, "--result", str(tmp_path / "none.json"), "--out", str(out)], "no such result file"),
+        (["view", rec, "--scene", str(tmp_path / "none.scene.json"), "--out", str(out)], "no such scene file"),
+        (["view", rec, "--out", str(out), "--perception", "-1"], "--perception"),
+        (["view", rec, "--out", str(out), "--fps", "0"], "--fps"),
     ]
     for argv, needle in cases:
         assert main(argv) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith("error: ") and needle in err[0], err
         assert not out.exists()
+    scene_html = tmp_path / "scene.html"  # an input named like an output is never overwritten
+    shutil.copyfile(made / "run.scene.json", scene_html)
+    assert main(["view", rec, "--scene", str(scene_html), "--out", str(scene_html)]) == 2
+    assert "refusing to overwrite" in capsys.readouterr().err
+    assert scene_html.read_bytes() == (made / "run.scene.json").read_bytes()
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps({"segments": [{"recording": "run.bag", "start": 0, "end": "x", "arms": []}]}))
     assert main(["view", rec, "--result", str(bad), "--out", str(out)]) == 2

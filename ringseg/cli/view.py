@@ -148,6 +148,8 @@ def _check(args: argparse.Namespace) -> None:
         raise InputFileError(args.recording, "no such recording")
     if args.result is not None and not Path(args.result).is_file():
         raise InputFileError(args.result, "no such result file")
+    if args.scene is not None and not Path(args.scene).is_file():
+        raise InputFileError(args.scene, "no such scene file")
 
 
 def run(args: argparse.Namespace) -> int:
