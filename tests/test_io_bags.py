@@ -106,20 +106,28 @@ def test_ros1_streaming_pass_matches_rosbags_on_the_real_bag():
     from ringseg.io.ros1scan import Ros1Bag
 
     path = shared_path(*REAL_BAG)
-    bag = Ros1Bag(path)
-    try:
-        ours = {}
-        for cid, t, raw in bag.messages({c.id for c in bag.connections}):
-            ours.setdefault(cid, []).append((t, bytes(raw)))
-        topics = bag.topics
-    finally:
-        bag.close()
     with AnyReader([path]) as r:
-        assert topics == {n: (i.msgtype, i.msgcount) for n, i in r.topics.items()}
+        rtopics = {n: (i.msgtype, i.msgcount) for n, i in r.topics.items()}
         theirs = {}
         for c, t, raw in r.messages():
             theirs.setdefault(c.id, []).append((t, bytes(raw)))
+    bag = Ros1Bag(path)
+    try:
+        assert bag.topics == rtopics
+        ids = {c.id for c in bag.connections}
+        ours, blocks = {}, {}
+        for cid, t, raw in bag.messages(ids):  # one record at a time
+            ours.setdefault(cid, []).append((t, bytes(raw)))
+        n_blocks = 0
+        for cid, t, raw in bag.messages(ids, block_ids=ids):  # whole chunks through the index records
+            n_blocks += t is None
+            rows = [r.tobytes() for r in raw] if t is None else [bytes(raw)]
+            blocks.setdefault(cid, []).extend(rows)
+    finally:
+        bag.close()
     assert {k: sorted(v) for k, v in ours.items()} == {k: sorted(v) for k, v in theirs.items()}
+    assert {k: sorted(v) for k, v in blocks.items()} == {k: sorted(b for _, b in v) for k, v in theirs.items()}
+    assert n_blocks == 5 * len(ids)  # 5 chunks, every topic of the real recorder came as blocks
 
 
 @pytest.mark.parametrize("compression", ["lz4", "bz2"])

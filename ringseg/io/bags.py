@@ -99,7 +99,8 @@ class _AnyReaderSource:
         r = self._reader
         return r.typestore.deserialize_ros1(raw, msgtype) if self.ros1 else r.typestore.deserialize_cdr(raw, msgtype)
 
-    def messages(self, ids: set[int]) -> Iterator[tuple[int, int, bytes]]:
+    def messages(self, ids: set[int], block_ids: set[int] = frozenset()) -> Iterator[tuple[int, int, bytes]]:
+        """(connection id, log time ns, raw bytes), one message at a time (``block_ids`` is ignored)."""
         conns = [c for c in self._reader.connections if c.id in ids]
         for conn, logtime, raw in messages_or_error(self._reader, self.path, conns):
             yield conn.id, logtime, raw

@@ -48,6 +48,15 @@ class TopicDecoder:
         if len(self._lens) >= BLOCK:
             self._flush()
 
+    def add_block(self, block: np.ndarray) -> None:
+        """Add (m, L) messages of one length at once (see :meth:`Ros1Bag.messages`)."""
+        if self._first is None:
+            self._start(block[0].tobytes())
+        self._buf += block.tobytes()
+        self._lens.extend([block.shape[1]] * len(block))
+        if len(self._lens) >= BLOCK:
+            self._flush()
+
     def _start(self, raw: bytes) -> None:
         msg = self._first = self._deserialize(raw)
         if self.msgtype == JOINT_STATE:

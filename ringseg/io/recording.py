@@ -75,12 +75,15 @@ def _read_bag(path: Path, fmt: str, source: str, topic_map: Mapping[str, str] | 
             elif mt in CAMERA_TYPES:
                 ix = indexers.setdefault(conn.topic, CameraIndexer(conn.topic, mt, des, bag.ros1))
                 cam[conn.id] = ix.add
-        for cid, logtime, raw in bag.messages(set(kin) | set(cam)):
+        blocks = {cid: decoders[c.topic].add_block for c in bag.connections if (cid := c.id) in kin}
+        for cid, logtime, raw in bag.messages(set(kin) | set(cam), block_ids=set(kin)):
             add = kin.get(cid)
-            if add is not None:
-                add(raw)
-            else:
+            if add is None:
                 cam[cid](raw, logtime)
+            elif logtime is None:
+                blocks[cid](raw)
+            else:
+                add(raw)
         for d in decoders.values():
             d.finish()
     return _assemble(path, fmt, counts, roles, decoders, indexers, drop_nonfinite, gap_threshold_s)

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, BinaryIO
 
+import numpy as np
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from ringseg.errors import InputFileError
@@ -79,6 +80,39 @@ def _message_header_layout(header: bytes) -> tuple | None:
         return None
     checks.append((where[b"op"], bytes([OP_MSG])))
     return len(header), checks, where[b"conn"], where[b"time"]
+
+
+def _u32_at(arr: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(arr[offsets[:, None] + np.arange(4)]).view("<u4").ravel()
+
+
+def _gather(arr: np.ndarray, offsets: np.ndarray, cid: int) -> np.ndarray | None:
+    """The (m, L) messages of one connection at ``offsets`` in a chunk, or None if they differ in shape."""
+    if not len(offsets) or offsets.min() < 0 or offsets.max() + 8 > len(arr):
+        return None
+    hl = _u32_at(arr, offsets)
+    H = int(hl[0])
+    if (hl != H).any() or offsets.max() + 8 + H > len(arr):
+        return None
+    dl = _u32_at(arr, offsets + 4 + H)
+    L = int(dl[0])
+    if (dl != L).any() or offsets.max() + 8 + H + L > len(arr):
+        return None
+    o0 = int(offsets[0])
+    head = arr[o0 + 4:o0 + 4 + H].tobytes()
+    lay = _message_header_layout(head)
+    if lay is None or _op(fields(head)) != OP_MSG:
+        return None
+    checks = list(lay[1]) + [(lay[2], _U32.pack(cid))]
+    for off, expected in checks:  # every header has the same field names, op and connection
+        got = arr[(offsets + 4 + off)[:, None] + np.arange(len(expected))]
+        if not (got == np.frombuffer(expected, np.uint8)).all():
+            return None
+    start = offsets + 8 + H
+    d = np.diff(start)
+    if len(d) and (d == d[0]).all() and d[0] >= L:  # evenly spaced: one strided copy
+        return np.lib.stride_tricks.as_strided(arr[start[0]:], shape=(len(start), L), strides=(int(d[0]), 1)).copy()
+    return arr[start[:, None] + np.arange(L)]
 
 
 def _record(f: BinaryIO) -> tuple[dict[str, bytes], bytes]:
@@ -175,8 +209,13 @@ class Ros1Bag:
     def deserialize(self, raw: bytes, msgtype: str) -> Any:
         return self.typestore.deserialize_ros1(bytes(raw), msgtype)
 
-    def messages(self, ids: set[int]) -> Iterator[tuple[int, int, memoryview]]:
-        """(connection id, log time ns, raw bytes) of the wanted connections, chunk by chunk in file order."""
+    def messages(self, ids: set[int], block_ids: set[int] = frozenset()) -> Iterator[tuple[int, int | None, Any]]:
+        """(connection id, log time ns, raw bytes) of the wanted connections, chunk by chunk in file order.
+
+        For connections in ``block_ids`` whose messages in a chunk all have one length and one header
+        layout (what a recorder writes for a dVRK topic), the chunk's messages come at once as
+        ``(id, None, (m, L) uint8 array)``, located through the chunk's index records.
+        """
         want = frozenset(ids)
         seen = {i: 0 for i in want}
         try:
@@ -186,33 +225,20 @@ class Ros1Bag:
                 if _op(h) != OP_CHUNK:
                     raise Damaged(f"no chunk at {pos}")
                 payload = self._decompress(h, data)
-                view = memoryview(payload)
-                i, n = 0, len(payload)
-                unpack = _U32.unpack_from
-                fast = None  # (header length, [(offset, expected bytes)], conn offset, time offset)
-                while i < n:
-                    (hl,) = unpack(payload, i)
-                    h0 = i + 4
-                    j = h0 + hl
-                    if fast is not None and hl == fast[0] and all(
-                            payload[h0 + o:h0 + o + len(b)] == b for o, b in fast[1]):
-                        cid, t_off = unpack(payload, h0 + fast[2])[0], h0 + fast[3]
-                    else:
-                        hf = fields(view[h0:j])
-                        if _op(hf) != OP_MSG:
-                            (dl,) = unpack(payload, j)
-                            i = j + 4 + dl
-                            continue
-                        fast = _message_header_layout(bytes(view[h0:j]))
-                        cid, t_off = _U32.unpack(hf["conn"])[0], None
-                    (dl,) = unpack(payload, j)
-                    if j + 4 + dl > n:
-                        raise Damaged("a message runs past the end of its chunk")
-                    if cid in want:
-                        sec, nsec = _TIME.unpack_from(payload, t_off) if t_off is not None else _TIME.unpack(hf["time"])
+                done = set()
+                if block_ids & want:
+                    arr = np.frombuffer(payload, np.uint8)
+                    for cid, offsets in self._chunk_index().items():
+                        if cid in block_ids and cid in want:
+                            block = _gather(arr, offsets, cid)
+                            if block is not None:
+                                done.add(cid)
+                                seen[cid] += len(block)
+                                yield cid, None, block
+                if want - done:
+                    for cid, t, raw in self._walk(payload, want - done):
                         seen[cid] += 1
-                        yield cid, sec * 1_000_000_000 + nsec, view[j + 4:j + 4 + dl]
-                    i = j + 4 + dl
+                        yield cid, t, raw
         except (Damaged, struct.error, KeyError, OSError, ValueError, RuntimeError) as exc:
             raise InputFileError(self.path, f"the recording is damaged part-way through ({exc})") from None
         counts = {c.id: c.count for c in self.connections}
@@ -220,6 +246,53 @@ class Ros1Bag:
         if short:
             raise InputFileError(self.path, f"the chunks hold {seen[short[0]]} messages of connection {short[0]} "
                                             f"but the index says {counts.get(short[0], 0)}: the bag is damaged")
+
+    def _chunk_index(self) -> dict[int, np.ndarray]:
+        """The index-data records that follow a chunk: connection id -> message offsets in the chunk."""
+        out = {}
+        while True:
+            here = self._f.tell()
+            try:
+                h, data = _record(self._f)
+            except Damaged:
+                break
+            if _op(h) != 0x04:
+                self._f.seek(here)
+                break
+            count = _U32.unpack(h["count"])[0]
+            ent = np.frombuffer(data, "<u4", count * 3).reshape(count, 3)
+            out[_U32.unpack(h["conn"])[0]] = ent[:, 2].astype(np.int64)
+        return out
+
+    @staticmethod
+    def _walk(payload: bytes, want: frozenset | set) -> Iterator[tuple[int, int, memoryview]]:
+        """Every message record of a chunk, one by one: (connection id, log time ns, raw bytes)."""
+        view = memoryview(payload)
+        i, n = 0, len(payload)
+        unpack = _U32.unpack_from
+        fast = None  # (header length, [(offset, expected bytes)], conn offset, time offset)
+        while i < n:
+            (hl,) = unpack(payload, i)
+            h0 = i + 4
+            j = h0 + hl
+            if fast is not None and hl == fast[0] and all(
+                    payload[h0 + o:h0 + o + len(b)] == b for o, b in fast[1]):
+                cid, t_off = unpack(payload, h0 + fast[2])[0], h0 + fast[3]
+            else:
+                hf = fields(view[h0:j])
+                if _op(hf) != OP_MSG:
+                    (dl,) = unpack(payload, j)
+                    i = j + 4 + dl
+                    continue
+                fast = _message_header_layout(bytes(view[h0:j]))
+                cid, t_off = _U32.unpack(hf["conn"])[0], None
+            (dl,) = unpack(payload, j)
+            if j + 4 + dl > n:
+                raise Damaged("a message runs past the end of its chunk")
+            if cid in want:
+                sec, nsec = _TIME.unpack_from(payload, t_off) if t_off is not None else _TIME.unpack(hf["time"])
+                yield cid, sec * 1_000_000_000 + nsec, view[j + 4:j + 4 + dl]
+            i = j + 4 + dl
 
     @staticmethod
     def _decompress(h: dict[str, bytes], data: bytes) -> bytes:
