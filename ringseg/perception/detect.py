@@ -228,14 +228,22 @@ def detect(frame: RGBDFrame, *, ring_radius: float, config: PerceptionConfig | N
     s = cfg.stride
     hsv = to_hsv(frame.rgb[::s, ::s]) if s > 1 else to_hsv(frame.rgb)
     ok_s = depth[::s, ::s] > 0  # NaN compares False
+    colours = (*COLORS, "grey")
+    label = np.zeros(ok_s.shape, np.uint8)  # 1 + index of the colour, 0 for none (first colour wins)
+    for i, colour in enumerate(colours):
+        label[(label == 0) & color_mask(hsv, list(cfg.hsv_ranges[colour]))] = i + 1
+    label[~ok_s] = 0
+    rows, cols = _clean_mask(label > 0, max(1, cfg.min_blob_pixels // (s * s)))  # one labelling for all
+    which = label[rows, cols]
+    pts, keep = backproject(frame, rows * s, cols * s)
+    which = which[keep]
+    inside = (pts[:, 2] > -0.005) & (pts[:, 2] < cfg.max_height + 0.05)
     by_colour: dict[str, np.ndarray] = {}
     pixels: dict[str, int] = {}
-    for colour in (*COLORS, "grey"):
-        m = color_mask(hsv, list(cfg.hsv_ranges[colour])) & ok_s
-        rows, cols = _clean_mask(m, max(1, cfg.min_blob_pixels // (s * s)))
-        pixels[colour] = int(len(rows)) * s * s
-        pts, _ = backproject(frame, rows * s, cols * s)
-        by_colour[colour] = pts[(pts[:, 2] > -0.005) & (pts[:, 2] < cfg.max_height + 0.05)]
+    for i, colour in enumerate(colours):
+        sel = which == i + 1
+        pixels[colour] = int(sel.sum()) * s * s
+        by_colour[colour] = pts[sel & inside]
     board = None
     clipped = False
     if cfg.detect_base:  # the plate's surface (sparse) for its plane, its outline for its centre
