@@ -237,3 +237,19 @@ def test_hash_changes_seek_and_out_of_range_times_clamp(page):
         d.execute_script("location.hash = arguments[0]", hash_)
         WebDriverWait(d, 5, poll_frequency=0.02).until(lambda dr: abs(_state(dr)["t"] - expected) < 1e-9)
     assert browser.console_errors(d) == []
+
+
+def test_error_navigation_and_summary(page):
+    from selenium.webdriver.common.keys import Keys
+
+    d = page["driver"]
+    d.execute_script("window.ringseg.seek(5.5)")
+    d.execute_script("document.getElementById('next-error').click()")
+    assert _state(d)["t"] == 6.0  # the missed true extract
+    d.find_element("tag name", "body").send_keys("n")
+    assert _state(d)["t"] == 15.0  # PSM2's segment with no true segment
+    d.find_element("tag name", "body").send_keys("p", "p")
+    assert _state(d)["t"] == 5.0  # the misclassified grasp
+    text = d.find_element("css selector", "#timeline .summary").text
+    assert text == "4 identified segments: 1 misclassified, 2 without a true segment; 2 true: 1 missed"
+    d.find_element("tag name", "body").send_keys(Keys.ARROW_RIGHT)

@@ -81,6 +81,7 @@ def build_timeline(arms: Sequence[str], identified: Sequence[Segment] | None,
     """Bands for the page: ``{"arms": [...], "bands": [{"arm", "kind", "segments": [...]}], "colors"}``.
 
     ``kind`` is ``identified`` or ``true``; a band is present only when its segments are given.
+    ``counts``: ``"<kind>:<status>" -> number of segments`` (e.g. ``"identified:misclassified"``).
     Segment dicts carry start, end (s), action, object, color and status, and ``note`` where ``notes``
     (``(arm, start, end) -> text``, identified segments) has one.
     """
@@ -92,9 +93,14 @@ def build_timeline(arms: Sequence[str], identified: Sequence[Segment] | None,
         if truth is not None:
             bands.append({"arm": arm, "kind": "true",
                           "segments": _band(truth, arm, lambda s: true_status(s, identified))})
+    counts: dict[str, int] = {}
+    for b in bands:
+        for seg in b["segments"]:
+            key = f"{b['kind']}:{seg['status']}"
+            counts[key] = counts.get(key, 0) + 1
     used = {s.action for s in (identified or ())} | {s.action for s in (truth or ())}
     colors = {a: ACTION_COLORS.get(a, OTHER_COLOR) for a in list(ACTIONS) + sorted(used - set(ACTIONS))}
-    return {"arms": list(arms), "bands": bands, "colors": colors, "no_label": NO_LABEL}
+    return {"arms": list(arms), "bands": bands, "colors": colors, "no_label": NO_LABEL, "counts": counts}
 
 
 def build_gallery(identified: Sequence[Segment] | None, truth: Sequence[Segment] | None) -> list[dict[str, Any]]:

@@ -351,6 +351,7 @@
     lanes.appendChild(cursorLane);
     el("div", "lanes-scroll", null, timeline).appendChild(lanes);
     timeline.appendChild(legend);
+    el("div", "summary", summary(), timeline);
   }
 
   // zoom: the lanes get wider than the panel, which scrolls; the cursor is kept in view
@@ -366,6 +367,27 @@
     const x = 120 + (lanes.clientWidth - 120) * (t - t0) / Math.max(1e-9, t1 - t0);
     const left = box.scrollLeft, w = box.clientWidth;
     if (center || x < left + 130 || x > left + w - 20) box.scrollLeft = x - w / 2;
+  }
+
+  // errors: misclassified, unmatched and missed segments in time order
+  const errorStarts = [...new Set(tl.bands.flatMap((b) => b.segments.filter((x) => x.status !== "ok")
+    .map((x) => x.start)))].sort((a, b) => a - b);
+  function jumpError(dir) {
+    const next = dir > 0 ? errorStarts.find((x) => x > t + 1e-6)
+      : [...errorStarts].reverse().find((x) => x < t - 1e-6);
+    if (next === undefined) return;
+    setPlaying(false); playlist = null;
+    seek(next);
+  }
+  function summary() {
+    const c = tl.counts || {}, parts = [];
+    const n = (k) => c[k] || 0;
+    const ident = Object.keys(c).filter((k) => k.startsWith("identified:")).reduce((a, k) => a + c[k], 0);
+    if (ident) parts.push(ident + " identified segments: " + n("identified:misclassified") + " misclassified, " +
+      n("identified:unmatched") + " without a true segment");
+    const truth = Object.keys(c).filter((k) => k.startsWith("true:")).reduce((a, k) => a + c[k], 0);
+    if (truth) parts.push(truth + " true: " + n("true:missed") + " missed");
+    return parts.join("; ");
   }
 
   // ---- gallery ----
@@ -426,6 +448,9 @@
     $("play").addEventListener("click", () => { playlist = null; if (!playing && t >= t1) seek(t0); setPlaying(!playing); });
     $("speed").addEventListener("change", (e) => { speed = Number(e.target.value); });
     $("zoom").addEventListener("change", (e) => setZoom(e.target.value));
+    $("next-error").addEventListener("click", () => jumpError(1));
+    $("prev-error").addEventListener("click", () => jumpError(-1));
+    $("next-error").disabled = $("prev-error").disabled = errorStarts.length === 0;
     if (snaps.length) {
       const lab = el("label", "", null, $("controls"));
       const cb = el("input", "", null, lab);
@@ -446,6 +471,8 @@
         setPlaying(false); playlist = null;
         const i = Math.round((t - t0) * fps) + (e.key === "ArrowRight" ? 1 : -1);
         seek(frameTime(Math.max(0, Math.min(nF - 1, i))));
+      } else if (e.key === "n" || e.key === "p") {
+        jumpError(e.key === "n" ? 1 : -1);
       } else if (e.key === " ") {
         e.preventDefault(); $("play").click();
       }
