@@ -107,6 +107,9 @@ def test_missing_arm_limits_and_times(scene):
     assert np.abs(result.jaw_pivot["PSM1"][12] - scene.board_from_rcm["PSM1"] @ fk(q[12])).max() < 1e-6
     for c in scene.layout:
         assert result.rings[c].shape == (50, 7) and set(result.ring_status[c]) == {f"peg:{scene.layout[c]}"}
+    short_jaw = Trace(time=trace.time, arms={"PSM1": ArmTrace(name="PSM1", joints=q, jaw=np.zeros(10))})
+    with pytest.raises(ParameterError, match=r"PSM1 jaw: expected shape \(50,\)"):
+        replay(short_jaw, scene, progress=False)
     with pytest.raises(ParameterError, match=r"outside the recording \[0.000, 0.490\]"):
         replay(trace, scene, progress=False, render_at=[0.6])
     assert fp.fk_parity(trace, result, scene) == {}  # no Cartesian pose in this trace: no parity

@@ -100,6 +100,8 @@ def replay(trace: Trace, scene: Scene, *, progress: bool = True, render_at: Sequ
     joints = {a: np.asarray(trace.arms[a].joints, float) for a in arms}
     jaws = {a: (np.asarray(trace.arms[a].jaw, float) if trace.arms[a].jaw is not None else None) for a in arms}
     for a in arms:
+        if jaws[a] is not None and jaws[a].shape != (n,):
+            raise ParameterError(f"{trace.source.path}: {a} jaw", f"expected shape ({n},), got {jaws[a].shape}")
         if not np.all(np.isfinite(joints[a])):
             bad = int(np.argwhere(~np.isfinite(joints[a]))[0, 0])
             raise ParameterError(f"{trace.source.path}: {a} joints", f"expected finite joint values, sample {bad} is not")
