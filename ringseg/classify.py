@@ -207,7 +207,7 @@ class UnsupervisedClassifier:
 def match_clusters(clusters: np.ndarray, truth: Sequence[str]) -> dict[int, str]:
     """Best one-to-one naming of cluster ids by true actions (Hungarian on the contingency table).
 
-    Clusters left without a partner keep the name ``"cluster<id>"``.
+    Clusters left without a partner keep the name ``"group<id>"``.
     """
     cl = sorted(set(np.asarray(clusters).tolist()))
     names = sorted(set(truth))
@@ -215,7 +215,7 @@ def match_clusters(clusters: np.ndarray, truth: Sequence[str]) -> dict[int, str]
     for c, t in zip(clusters, truth):
         table[cl.index(c), names.index(t)] += 1
     rows, cols = linear_sum_assignment(-table)
-    out = {c: f"cluster{c}" for c in cl}
+    out = {c: f"group{c}" for c in cl}
     for r, c in zip(rows, cols):
         out[cl[r]] = names[c]
     return out

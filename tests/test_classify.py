@@ -76,7 +76,7 @@ def test_unsupervised_finds_groups_and_matching_names_them():
 
 def test_match_clusters_one_to_one_leaves_extras_unnamed():
     names = match_clusters(np.array([0, 0, 1, 2]), ["a", "a", "a", "b"])
-    assert names[0] == "a" and names[2] == "b" and names[1] == "cluster1"
+    assert names[0] == "a" and names[2] == "b" and names[1] == "group1"
 
 
 def test_reference_seeds_first_occurrence_in_reference_execution():

@@ -187,3 +187,13 @@ def test_tables_print_ours_beside_the_papers_numbers_and_plot(tmp_path):
     png = tmp_path / "fig.png"
     plot_results(result, str(png), "test-a")
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
+
+
+def test_recorded_frames_need_cameras(tmp_path, dataset):
+    from ringseg.cli.frames import fluent_source
+    from ringseg.errors import InputFileError
+
+    traces, _ = dataset
+    with pytest.raises(InputFileError, match="camera topics"):
+        fluent_source(traces[0], tmp_path / "run.bag", "recorded")
+    assert fluent_source(traces[0], tmp_path / "run.bag", "none") is None

@@ -3,7 +3,8 @@
 Frame sources (``--frames``):
 
 - ``none``: kinematics only (no fluent filter, f2 all False);
-- ``recorded``: the recording's own camera (RGB-D topics), perceived at each candidate changepoint;
+- ``recorded``: the recording's own camera (RGB-D topics), the frame nearest each candidate
+  changepoint perceived (the camera pose from the scene beside the recording);
 - ``twin``: the twin replays the recording, renders an RGB-D frame at each candidate, perception
   reads it;
 - ``truth``: the twin's true object poses at each candidate (no rendering, no perception).
@@ -233,4 +234,45 @@ def _recorded_source(trace: Trace, path: Path) -> Callable:
     if not trace.cameras:
         raise InputFileError(path, "--frames recorded needs camera topics in the recording; it has none "
                              "(use --frames twin, truth or none)")
-    raise RingsegError(path, "the recorded-camera frame source is not available in this build yet")
+    return RecordedFluents(trace, scene_for(path), where=str(path))
+
+
+class RecordedFluents:
+    """A fluent source from the recording's own RGB-D camera (``ringseg.io.rgbd_frame_at``).
+
+    The camera's pose comes from the scene beside the recording (the paper's camera-PSM calibration);
+    a time with no frame within ``max_offset_s`` gives None (no frame: Algorithm 1 keeps the
+    changepoint). Perception: ``ringseg.perception.detect``; fluents: ``ringseg.fluents``.
+    """
+
+    def __init__(self, trace: Trace, scene, max_offset_s: float = 0.1, where: str = "recording"):
+        self.trace, self.scene, self.max_offset_s, self.where = trace, scene, max_offset_s, where
+        self.frames = 0
+        self.missing = 0
+        self.seconds_perceive = 0.0
+
+    def __call__(self, t: float):
+        import dataclasses
+        import time as _t
+
+        import numpy as np
+
+        from ringseg.errors import TopicError
+        from ringseg.fluents import arm_states_at, compute_fluents
+        from ringseg.io import rgbd_frame_at
+        from ringseg.perception import detect
+
+        try:
+            frame = rgbd_frame_at(self.trace, t, self.max_offset_s)
+        except TopicError as exc:
+            if "no frame within" in exc.what or "no message within" in exc.what:
+                self.missing += 1
+                return None
+            raise
+        t0 = _t.perf_counter()
+        frame = dataclasses.replace(frame, board_from_camera=np.asarray(self.scene.board_from_camera, dtype=float))
+        det = detect(frame, ring_radius=self.scene.ring_radius, where=f"{self.where}: frame at {t:.3f} s")
+        self.frames += 1
+        out = compute_fluents(det.poses, arm_states_at(self.trace, t))
+        self.seconds_perceive += _t.perf_counter() - t0
+        return out
