@@ -125,3 +125,25 @@ def two_arm_input():
     rep = SimpleNamespace(time=t, rings=rings, jaw_pivot=pivots)
     trace = Trace(time=t, arms=arms, segments=(Segment(0, 1.5, "PSM1", "grasp"),))
     return build_input("small.bag", trace, scene, rep, (Segment(0, 2, "PSM1", "grasp"),), 30.0)
+
+
+def test_result_segments_of_the_recording_asked_for(tmp_path):
+    from ringseg.errors import InputFileError
+    from viewer.result import parse_result
+
+    def seg(rec, start, arms, action="grasp"):
+        return {"recording": rec, "start": start, "end": start + 1, "arms": arms, "action": action,
+                "distance": 0.5, "fluents": ["closed_gripper(psm1)"]}
+
+    obj = {"segments": [seg("a/run.bag", 0, ["PSM1"]), seg("b/run.bag", 1, ["PSM2"]), seg("c/other.bag", 2, []),
+                        seg("d/solo.bag", 3, ["PSM1", "PSM2"], "move_ring")]}
+    notes = {}
+    got = parse_result(obj, "r.json", "a/run.bag", notes=notes)
+    assert [(s.start, s.arm) for s in got] == [(0.0, "PSM1")]
+    assert notes[("PSM1", 0.0, 1.0)] == "distance 0.5; fluents: closed_gripper(psm1)"
+    assert [(s.start, s.arm) for s in parse_result(obj, "r.json", "elsewhere/other.bag")] == [(2.0, "PSM1"), (2.0, "PSM2")]
+    assert [s.arm for s in parse_result(obj, "r.json", "/x/solo.bag")] == ["PSM1", "PSM2"]
+    with pytest.raises(InputFileError, match="several recordings are called 'run.bag'"):
+        parse_result(obj, "r.json", "z/run.bag")
+    with pytest.raises(InputFileError, match=r"segments\[0\]\.arms"):
+        parse_result({"segments": [seg("a", 0, "PSM1")]}, "r.json", "a")

@@ -18,17 +18,26 @@ from ringseg.errors import InputFileError
 from ringseg.model import Segment
 
 
-def _same_recording(name: str, recording: str | Path) -> bool:
-    rec = Path(recording)
+def _same_file(name: str, recording: str | Path) -> bool:
     if name == str(recording):
         return True
-    p = Path(name)
     try:
-        if p.exists() and p.resolve() == rec.resolve():
-            return True
+        return Path(name).exists() and Path(name).resolve() == Path(recording).resolve()
     except OSError:
-        pass
-    return p.name == rec.name
+        return False
+
+
+def matching_names(names: Sequence[str], recording: str | Path, where: str) -> set[str]:
+    """The result's recording names that mean ``recording``: the same path (as given or resolved), else
+    the same file name when exactly one name has it (two would be ambiguous: :class:`InputFileError`)."""
+    same = {n for n in names if _same_file(n, recording)}
+    if same:
+        return same
+    by_name = {n for n in names if Path(n).name == Path(recording).name}
+    if len(by_name) > 1:
+        raise InputFileError(where, f"several recordings are called {Path(recording).name!r} "
+                             f"({', '.join(sorted(by_name))}): pass the recording by the path the result uses")
+    return by_name
 
 
 def segment_note(s: dict[str, Any]) -> str:
@@ -50,8 +59,7 @@ def parse_result(obj: Any, where: str, recording: str | Path,
     """
     if not isinstance(obj, dict) or not isinstance(obj.get("segments"), list):
         raise InputFileError(where, 'expected a JSON object with a "segments" list')
-    out: list[Segment] = []
-    names: set[str] = set()
+    rows: list[dict[str, Any]] = []
     for i, s in enumerate(obj["segments"]):
         key = f"{where}: segments[{i}]"
         if not isinstance(s, dict):
@@ -59,7 +67,6 @@ def parse_result(obj: Any, where: str, recording: str | Path,
         rec = s.get("recording")
         if not isinstance(rec, str):
             raise InputFileError(f"{key}.recording", f"expected a recording name, got {rec!r}")
-        names.add(rec)
         for k in ("start", "end"):
             v = s.get(k)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
@@ -72,14 +79,19 @@ def parse_result(obj: Any, where: str, recording: str | Path,
         action = s.get("action")
         if not isinstance(action, str) or not action:
             raise InputFileError(f"{key}.action", f"expected an action id, got {action!r}")
-        if _same_recording(rec, recording):
-            for a in arms or all_arms:
-                out.append(Segment(float(s["start"]), float(s["end"]), a, action))
+        rows.append(s)
+    names = sorted({s["recording"] for s in rows})
+    chosen = matching_names(names, recording, where)
+    out: list[Segment] = []
+    for s in rows:
+        if s["recording"] in chosen:
+            for a in s["arms"] or all_arms:
+                out.append(Segment(float(s["start"]), float(s["end"]), a, s["action"]))
                 if notes is not None:
                     notes[(a, float(s["start"]), float(s["end"]))] = segment_note(s)
     if not out and names:
         raise InputFileError(where, f"no segment of recording {str(recording)!r} "
-                             f"(recordings in the result: {', '.join(sorted(names))})")
+                             f"(recordings in the result: {', '.join(names)})")
     return tuple(sorted(out, key=lambda g: (g.start, g.arm)))
 
 
