@@ -69,6 +69,7 @@ def test_profiles_differ_in_speed_tremor_and_corrections():
     assert np.mean(d_no) > 2 * np.mean(d_ex)
     assert np.std(d_no) > 2 * np.std(d_ex)
     assert no.tremor_m > ex.tremor_m and no.correction_p > ex.correction_p and no.jaw_s > ex.jaw_s
+    assert no.wrist_sd > ex.wrist_sd and no.curvature > ex.curvature
     tr = mo.tremor(3000, 100.0, no, rng)
     f = np.fft.rfftfreq(3000, 0.01)
     spec = np.abs(np.fft.rfft(tr[:, 0]))

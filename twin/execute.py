@@ -214,7 +214,7 @@ class _Runner:
         return g + np.array([0.0, 0.0, lift])
 
     def _rot(self, arm: str, point: np.ndarray, bend: float = 0.5) -> np.ndarray:
-        return mo.tool_rotation(self.arms[arm].T_rcm, point, bend, extra=self.rng.normal(0, 0.04, 3))
+        return mo.tool_rotation(self.arms[arm].T_rcm, point, bend, extra=self.rng.normal(0, self.op.wrist_sd, 3))
 
     # -------------------------------------------------------------------------------- one action
     def motion(self, act: Action, prev: Action | None) -> tuple[mo.Motion, dict[str, mo.Motion] | None]:

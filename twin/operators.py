@@ -40,6 +40,7 @@ class Operator:
         jaw_lead: fraction of a move after which the jaw starts opening (0: at once, 1: on arrival).
         jaw_s: typical time to open or close the jaw.
         curvature: lateral deviation of transport paths, as a fraction of the distance.
+        wrist_sd: spread of the wrist orientation chosen at each target (rad, per axis).
     """
 
     name: str
@@ -57,6 +58,7 @@ class Operator:
     jaw_lead: float
     jaw_s: float
     curvature: float
+    wrist_sd: float
 
     def duration(self, action: str, distance_m: float, rng: np.random.Generator) -> float:
         """Duration (s) of one action; ``distance_m`` is the path length for moves."""
@@ -83,14 +85,15 @@ class Operator:
 PROFILES: dict[str, Operator] = {
     "expert": Operator("expert", move_s=2.25, short_s=0.41, sigma=0.3, pause_s=0.05, hesitation_p=0.03,
                        hesitation_s=0.5, correction_p=0.15, correction_m=0.002, tremor_m=0.00008,
-                       tremor_hz=9.0, jaw_open=0.85, jaw_lead=0.5, jaw_s=0.25, curvature=0.05),
+                       tremor_hz=9.0, jaw_open=0.85, jaw_lead=0.5, jaw_s=0.25, curvature=0.05,
+                       wrist_sd=0.03),
     "intermediate": Operator("intermediate", move_s=3.25, short_s=0.56, sigma=0.45, pause_s=0.1,
                              hesitation_p=0.1, hesitation_s=1.0, correction_p=0.4, correction_m=0.003,
                              tremor_m=0.00015, tremor_hz=8.5, jaw_open=0.95, jaw_lead=0.6, jaw_s=0.35,
-                             curvature=0.08),
+                             curvature=0.08, wrist_sd=0.05),
     "novice": Operator("novice", move_s=5.0, short_s=0.82, sigma=0.55, pause_s=0.2, hesitation_p=0.25,
                        hesitation_s=1.8, correction_p=0.75, correction_m=0.005, tremor_m=0.0003,
-                       tremor_hz=8.0, jaw_open=1.1, jaw_lead=0.8, jaw_s=0.5, curvature=0.12),
+                       tremor_hz=8.0, jaw_open=1.1, jaw_lead=0.8, jaw_s=0.5, curvature=0.12, wrist_sd=0.08),
 }
 
 
