@@ -128,13 +128,13 @@ def perceive_case(case: FrameCase, scene, cfg, *, min_visible: float = 0.5, wher
     from ringseg.perception import detect
     from ringseg.perception.validate import compare
 
-    t0 = _time.perf_counter()
+    t0, c0 = _time.perf_counter(), _time.process_time()
     det = detect(case.frame, ring_radius=scene.ring_radius, config=cfg, where=where)
     perceived = compute_fluents(det.poses, case.arms)
-    seconds = _time.perf_counter() - t0
+    seconds, cpu = _time.perf_counter() - t0, _time.process_time() - c0
     cmp = compare(det.poses, case.truth, visible=case.visible, min_visible=min_visible, time=case.time,
                   fluents_truth=compute_fluents(case.truth, case.arms), fluents_perceived=perceived,
-                  seconds=seconds)
+                  seconds=seconds, cpu_seconds=cpu)
     return cmp, det
 
 
@@ -196,4 +196,5 @@ def print_summary(name: str, source: str, noise: bool, min_visible: float, main:
     print(f"  detection: precision {d['precision']}, recall {d['recall']} (objects >= {min_visible:.0%} visible)")
     print(f"  fluent agreement {main['fluent_agreement']:.4f}  (" + ", ".join(
         f"{k} {v:.3f}" for k, v in details["fluent_agreement_by_kind"].items()) + ")")
-    print(f"  {main['ms_per_frame']} ms per frame (perception + fluents)")
+    print(f"  {main['ms_per_frame']} ms per frame (perception + fluents, wall clock; "
+          f"{details.get('cpu_ms_per_frame')} ms CPU)")

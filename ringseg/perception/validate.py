@@ -22,7 +22,7 @@ from ringseg.model import ObjectPoses
 @dataclass(frozen=True)
 class FrameComparison:
     """One frame: ``errors`` object id -> m (true positives), ``tp``/``fp``/``fn`` ids, visibility,
-    base error (m, or None), both fluent sets, perception time (s)."""
+    base error (m, or None), both fluent sets, perception time (s, wall clock and this process's CPU)."""
 
     time: float
     errors: Mapping[str, float]
@@ -34,6 +34,7 @@ class FrameComparison:
     fluents_truth: frozenset = field(default_factory=frozenset)
     fluents_perceived: frozenset = field(default_factory=frozenset)
     seconds: float = 0.0
+    cpu_seconds: float = 0.0
 
 
 def _objects(p: ObjectPoses) -> dict[str, np.ndarray]:
@@ -45,7 +46,7 @@ def _objects(p: ObjectPoses) -> dict[str, np.ndarray]:
 def compare(detected: ObjectPoses, truth: ObjectPoses, *, visible: Mapping[str, float] | None = None,
             min_visible: float = 0.5, match_radius: float = 0.01, time: float = 0.0,
             fluents_truth: frozenset = frozenset(), fluents_perceived: frozenset = frozenset(),
-            seconds: float = 0.0) -> FrameComparison:
+            seconds: float = 0.0, cpu_seconds: float = 0.0) -> FrameComparison:
     """Compare one frame's detection with the truth (both board frame, m). ``visible``: object id ->
     visible fraction in [0, 1] (absent ids count as fully visible)."""
     vis = dict(visible or {})
@@ -66,7 +67,8 @@ def compare(detected: ObjectPoses, truth: ObjectPoses, *, visible: Mapping[str, 
         base_err = float(np.linalg.norm(np.asarray(detected.base) - np.asarray(truth.base)))
     return FrameComparison(time=time, errors=errors, tp=tuple(tp), fp=tuple(fp), fn=tuple(fn),
                            visible={k: vis.get(k, 1.0) for k in tru}, base_error=base_err,
-                           fluents_truth=fluents_truth, fluents_perceived=fluents_perceived, seconds=seconds)
+                           fluents_truth=fluents_truth, fluents_perceived=fluents_perceived, seconds=seconds,
+                           cpu_seconds=cpu_seconds)
 
 
 def _stats_mm(values: Sequence[float]) -> dict[str, float | None]:
@@ -104,6 +106,7 @@ def summarize(frames: Sequence[FrameComparison], min_visible: float = 0.5) -> tu
     }
     details = {
         "frames": len(frames),
+        "cpu_ms_per_frame": round(1e3 * float(np.mean([f.cpu_seconds for f in frames])), 2) if frames else None,
         "fluent_agreement_by_kind": {k: round(v, 4) for k, v in agree.items() if k != "all"},
         "base_error_mm": _stats_mm([f.base_error for f in frames if f.base_error is not None]),
         "counts": {"true_positives": n_tp, "false_positives": n_fp, "visible_objects": n_vis,
