@@ -63,6 +63,11 @@ def test_dataset_test_c(tmp_path, capsys):
         assert all(a.has_jaw and a.has_cartesian for a in tr.arms.values()) and len(tr.arms) == 2
     assert main(["info", str(out / recs[1]["path"])]) == 0
     assert "18 segments" in capsys.readouterr().out
+    again = tmp_path / "c2"  # same seed, same bytes
+    assert main(["dataset", "test-c", "--seed", "1", "--out", str(again)]) == 0
+    names = sorted(p.name for p in out.iterdir())
+    assert names == sorted(p.name for p in again.iterdir()) and len(names) == 13
+    assert all((out / n).read_bytes() == (again / n).read_bytes() for n in names)
     assert main(["dataset", "test-c", "--seed", "1", "--out", str(out)]) == 2  # not empty
     assert "not empty" in capsys.readouterr().err
 
