@@ -156,6 +156,8 @@ def run(args: argparse.Namespace) -> int:
         raise InputFileError(target, "exists already; choose another --out or pass --overwrite")
     if not 0.0 <= args.min_visible <= 1.0:
         raise ParameterError("--min-visible", f"expected a fraction in [0, 1], got {args.min_visible}")
+    if args.every is not None and not (np.isfinite(args.every) and args.every > 0):
+        raise ParameterError("--every", f"expected a positive number of seconds, got {args.every}")
     rec = Path(args.recording)
     if not rec.exists():
         raise InputFileError(rec, "not found")
