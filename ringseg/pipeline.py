@@ -200,7 +200,8 @@ def classify(features: SegmentFeatures, distances: Distances, short: np.ndarray,
         ref = [lab if e == params.reference else None for lab, e in zip(truth, execution)]
         if not any(r is not None for r in ref):
             raise ParameterError("reference", f"prototype mode needs labels for the reference execution "
-                                 f"#{params.reference}; none were found")
+                                 f"#{params.reference} (a .labels.json beside it); none were found "
+                                 "(use --mode unsupervised for recordings without any labels)")
         seeds = reference_seeds([r if r is not None else "" for r in ref], execution, params.reference,
                                 [c for c in classes if c in ref])
         clf = PrototypeClassifier(k=params.k, features=kind,
