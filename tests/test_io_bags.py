@@ -164,7 +164,9 @@ def test_vectorised_ros1_writer_equals_rosbags_writer(tmp_path, example):
     ts = get_typestore(Stores.ROS1_NOETIC)
     stamps = WRITE_EPOCH_NS + np.round(trace.time * 1e9).astype(np.int64)
     topics = _kinematic_topics(trace, stamps, ts, True)
+    edge = [-500_000_000, int(trace.time[-1] * 1e9) + 10**9]  # before the first and after the last sample
     cams = camera_messages(ts, frames, [WRITE_EPOCH_NS + int(round(f.time * 1e9)) + 3 for f in frames], True)
+    cams += camera_messages(ts, frames[:2], [WRITE_EPOCH_NS + e for e in edge], True)
     write_ros1(tmp_path / "ours.bag", ts, stamps, topics, cams, chunk_bytes=20_000)  # many chunks
     with Writer(tmp_path / "oracle.bag") as w:
         conns = {}
