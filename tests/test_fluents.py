@@ -173,3 +173,23 @@ def test_arm_states_at_errors():
         arm_states_at(_trace(), 2.5)
     with pytest.raises(MissingArmError, match="PSM1"):
         arm_states_at(_trace(local_only=True), 1.0)
+
+
+def test_arm_states_at_one_calibration_for_all_arms_and_bad_shape():
+    T = np.eye(4)
+    T[:3, 3] = [0.0, 0.0, -0.5]
+    s = arm_states_at(_trace(), 2.0, board_from_base=T)["PSM1"]
+    np.testing.assert_allclose(s.position, [0.2, 0.4, 0.1])
+    with pytest.raises(ParameterError, match="4, 4"):
+        arm_states_at(_trace(), 1.0, board_from_base=np.eye(3))
+
+
+def test_same_code_for_truth_and_perception_inputs():
+    """Confidences and extra arms do not change the relations; NaN-free inputs give the same atoms."""
+    objs = poses(rings={"red": (0.0, 0.05, 0.002)}, pegs={"grey0": (0.0, 0.05, 0.015)})
+    with_conf = ObjectPoses(rings=objs.rings, pegs=objs.pegs, base=objs.base, ring_radius=RR,
+                            confidence={"ring:red": 0.4, "peg:grey0": 0.9})
+    a = arms((0.0, 0.05, 0.02), 0.1)
+    assert compute_fluents(objs, a) == compute_fluents(with_conf, a)
+    f = compute_fluents(objs, a)
+    assert {("on", "red", "grey0"), ("at", "PSM1", "peg", "grey0")} <= f

@@ -1,8 +1,8 @@
 """A whole RGB-D frame (or coloured cloud) -> the Table I quantities with confidences.
 
-Per colour: HSV mask (small blobs dropped), back-projection of the masked pixels only, pegs by
-RANSAC first (their points removed), then the ring by RANSAC. The board plate gives the plane
-(a check of the calibration) and the base centre p_b. Objects not found are listed in
+Per colour: HSV mask (small blobs dropped), back-projection of the masked pixels only, the ring by
+RANSAC first (its points removed), then the pegs by RANSAC. The board plate gives the plane (a check
+of the calibration) and the base centre p_b. Objects not found are listed in
 ``Detection.missing`` with the reason; nothing is guessed.
 """
 
