@@ -186,7 +186,7 @@ def test_arm_states_at_one_calibration_for_all_arms_and_bad_shape():
 
 def test_same_code_for_truth_and_perception_inputs():
     """Confidences and extra arms do not change the relations; NaN-free inputs give the same atoms."""
-    objs = poses(rings={"red": (0.0, 0.05, 0.002)}, pegs={"grey0": (0.0, 0.05, 0.015)})
+    objs = poses(rings={"red": (0.0, 0.05, 0.008)}, pegs={"grey0": (0.0, 0.05, 0.015)})
     with_conf = ObjectPoses(rings=objs.rings, pegs=objs.pegs, base=objs.base, ring_radius=RR,
                             confidence={"ring:red": 0.4, "peg:grey0": 0.9})
     a = arms((0.0, 0.05, 0.02), 0.1)
