@@ -66,6 +66,8 @@ def test_round_trip_two_arms_with_frames(tmp_path, example, name):
     kinds = {s.topic: s.kind for s in back.cameras}
     assert kinds == {"/camera/aligned_depth_to_color/image_raw": "depth", "/camera/color/camera_info": "camera_info",
                      "/camera/color/image_raw": "color"}
+    loaders = {type(s.loader).__name__ for s in back.cameras}
+    assert loaders == ({"_Ros1Loader"} if name == "run.bag" else {"_Loader"})  # ROS 1: straight from the chunk
     for f in (frames[0], frames[-1]):
         got = rgbd_frame_at(back, f.time + 0.01)
         assert got.time == pytest.approx(f.time, abs=1e-9)

@@ -91,6 +91,7 @@ class _AnyReaderSource:
     def __init__(self, reader: AnyReader, path: Path):
         self._reader, self.path = reader, path
         self.ros1 = not reader.is2
+        self.location = None  # messages are not located for direct access (frames come back through rosbags)
         self.typestore = reader.typestore
         self.connections = reader.connections
         self.topics = {name: (str(info.msgtype), int(info.msgcount)) for name, info in reader.topics.items()}

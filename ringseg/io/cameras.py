@@ -7,6 +7,7 @@ x, y, z (m), r, g, b (0..1), points with a non-finite coordinate dropped.
 
 from __future__ import annotations
 
+import atexit
 import struct
 from collections import OrderedDict
 from collections.abc import Callable
@@ -34,9 +35,13 @@ class CameraIndexer:
         self._fmt = "<II" if ros1 else "<iI"  # ROS 1: seq then stamp; CDR: 4-byte header then stamp
         self.stamps: list[int] = []
         self.logs: list[int] = []
+        self.locations: list[tuple[int, int, int]] = []
         self.encoding = ""
 
-    def add(self, raw: bytes, logtime: int) -> None:
+    def add(self, raw: bytes, logtime: int, location: tuple[int, int, int] | None = None) -> None:
+        """One message: its bytes, log time (ns) and, for ROS 1, (chunk position, offset, length)."""
+        if location is not None:
+            self.locations.append(location)
         if not self.stamps:
             msg = self._deserialize(raw)
             self.encoding = str(getattr(msg, "encoding", getattr(msg, "format", "")))
@@ -62,36 +67,51 @@ class CameraIndexer:
         rank[by_log] = np.arange(len(logs)) - np.searchsorted(sorted_logs, sorted_logs, side="left")
         order, w = clean_order(self.topic, stamps) if len(stamps) > 1 else (np.arange(1), [])
         warnings.extend(w)
-        loader = _Loader(str(path), self.topic, logs[order], rank[order], self.kind())
+        if len(self.locations) == len(logs):
+            loader: Any = _Ros1Loader(str(path), self.topic, self.msgtype,
+                                      np.array(self.locations, np.int64)[order], self.kind())
+        else:
+            loader = _Loader(str(path), self.topic, logs[order], rank[order], self.kind())
         return CameraStream(topic=self.topic, msgtype=self.msgtype, kind=self.kind(),
                             times=seconds(stamps[order], origin_ns), encoding=self.encoding, loader=loader)
 
 
-_READERS: OrderedDict[tuple, Any] = OrderedDict()
+_OPEN: OrderedDict[tuple, tuple[Callable[[], None], Any]] = OrderedDict()
 
 
-def _reader(path: str) -> Any:
-    """An open AnyReader for ``path``, kept open for later frames (at most 4 recordings at once)."""
+@atexit.register
+def _close_all() -> None:
+    """Close the readers kept for lazy frames while the interpreter can still run their cleanup."""
+    while _OPEN:
+        _OPEN.popitem()[1][0]()
+
+
+def _opened(path: str, kind: str) -> Any:
+    """An open reader of ``path`` kept for later frames (at most 4): ``kind`` "ros1" (our scanner) or
+    "rosbags" (AnyReader). A file replaced since it was opened is opened afresh."""
     from ringseg.io.bags import open_bag  # local: bags imports nothing from here, keep it that way
+    from ringseg.io.ros1scan import Ros1Bag
 
     try:
         st = Path(path).stat()
     except FileNotFoundError:
         raise TopicError(path, "the recording is gone: camera frames are read from it when asked for") from None
-    key = (path, st.st_ino, st.st_mtime_ns, st.st_size)  # a file replaced since is opened afresh
-    if key not in _READERS:
-        cm = open_bag(path)
-        reader = cm.__enter__()
-        _READERS[key] = (cm, reader)
-        while len(_READERS) > 4:
-            old_cm, _ = _READERS.popitem(last=False)[1]
-            old_cm.__exit__(None, None, None)
-    _READERS.move_to_end(key)
-    return _READERS[key][1]
+    key = (kind, path, st.st_ino, st.st_mtime_ns, st.st_size)
+    if key not in _OPEN:
+        if kind == "ros1":
+            bag = Ros1Bag(path)
+            _OPEN[key] = (bag.close, bag)
+        else:
+            cm = open_bag(path)
+            _OPEN[key] = (lambda: cm.__exit__(None, None, None), cm.__enter__())
+        while len(_OPEN) > 4:
+            _OPEN.popitem(last=False)[1][0]()
+    _OPEN.move_to_end(key)
+    return _OPEN[key][1]
 
 
 class _Loader:
-    """``loader(i)`` of a :class:`CameraStream`: fetch message i from the bag and decode it."""
+    """``loader(i)`` of a :class:`CameraStream` through rosbags: message i by log time and rank."""
 
     def __init__(self, path: str, topic: str, logs: np.ndarray, rank: np.ndarray, kind: str):
         self.path, self.topic, self.logs, self.rank, self.kind = path, topic, logs, rank, kind
@@ -99,12 +119,26 @@ class _Loader:
     def __call__(self, i: int) -> Any:
         if not 0 <= i < len(self.logs):
             raise TopicError(self.topic, f"frame index {i} outside 0..{len(self.logs) - 1}")
-        reader = _reader(self.path)
+        reader = _opened(self.path, "rosbags")
         conns = [c for c in reader.connections if c.topic == self.topic]
         log = int(self.logs[i])
         msgs = list(reader.messages(connections=conns, start=log, stop=log + 1))
         conn, _, raw = msgs[int(self.rank[i])]
         return decode(reader.deserialize(raw, conn.msgtype), self.topic, self.kind)
+
+
+class _Ros1Loader:
+    """``loader(i)`` for a ROS 1 bag: message i read straight from its chunk (position found while indexing)."""
+
+    def __init__(self, path: str, topic: str, msgtype: str, locations: np.ndarray, kind: str):
+        self.path, self.topic, self.msgtype, self.locations, self.kind = path, topic, msgtype, locations, kind
+
+    def __call__(self, i: int) -> Any:
+        if not 0 <= i < len(self.locations):
+            raise TopicError(self.topic, f"frame index {i} outside 0..{len(self.locations) - 1}")
+        bag = _opened(self.path, "ros1")
+        raw = bag.fetch(*(int(v) for v in self.locations[i]))
+        return decode(bag.deserialize(raw, self.msgtype), self.topic, self.kind)
 
 
 def decode(msg: Any, topic: str, kind: str) -> Any:

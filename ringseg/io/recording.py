@@ -79,7 +79,7 @@ def _read_bag(path: Path, fmt: str, source: str, topic_map: Mapping[str, str] | 
         for cid, logtime, raw in bag.messages(set(kin) | set(cam), block_ids=set(kin)):
             add = kin.get(cid)
             if add is None:
-                cam[cid](raw, logtime)
+                cam[cid](raw, logtime, bag.location)
             elif logtime is None:
                 blocks[cid](raw)
             else:

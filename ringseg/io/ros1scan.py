@@ -156,6 +156,8 @@ class Ros1Bag:
             raise
         self.ros1 = True
         self.typestore = self._typestore()
+        self.location: tuple[int, int, int] | None = None
+        self._chunk_cache: tuple[int, bytes] = (-1, b"")
 
     def _read_index(self) -> None:
         f = self._f
@@ -236,7 +238,7 @@ class Ros1Bag:
                                 seen[cid] += len(block)
                                 yield cid, None, block
                 if want - done:
-                    for cid, t, raw in self._walk(payload, want - done):
+                    for cid, t, raw in self._walk(payload, want - done, pos):
                         seen[cid] += 1
                         yield cid, t, raw
         except (Damaged, struct.error, KeyError, OSError, ValueError, RuntimeError) as exc:
@@ -264,9 +266,11 @@ class Ros1Bag:
             out[_U32.unpack(h["conn"])[0]] = ent[:, 2].astype(np.int64)
         return out
 
-    @staticmethod
-    def _walk(payload: bytes, want: frozenset | set) -> Iterator[tuple[int, int, memoryview]]:
-        """Every message record of a chunk, one by one: (connection id, log time ns, raw bytes)."""
+    def _walk(self, payload: bytes, want: frozenset | set, chunk_pos: int) -> Iterator[tuple[int, int, memoryview]]:
+        """Every message record of a chunk, one by one: (connection id, log time ns, raw bytes).
+
+        ``self.location`` is (chunk position, offset, length) of the message last yielded (see :meth:`fetch`).
+        """
         view = memoryview(payload)
         i, n = 0, len(payload)
         unpack = _U32.unpack_from
@@ -291,8 +295,25 @@ class Ros1Bag:
                 raise Damaged("a message runs past the end of its chunk")
             if cid in want:
                 sec, nsec = _TIME.unpack_from(payload, t_off) if t_off is not None else _TIME.unpack(hf["time"])
+                self.location = (chunk_pos, j + 4, dl)
                 yield cid, sec * 1_000_000_000 + nsec, view[j + 4:j + 4 + dl]
             i = j + 4 + dl
+
+    def fetch(self, chunk_pos: int, offset: int, length: int) -> bytes:
+        """The raw bytes of one message, from its chunk (the last chunk read is kept)."""
+        try:
+            if self._chunk_cache[0] != chunk_pos:
+                self._f.seek(chunk_pos)
+                h, data = _record(self._f)
+                if _op(h) != OP_CHUNK:
+                    raise Damaged(f"no chunk at {chunk_pos}")
+                self._chunk_cache = (chunk_pos, self._decompress(h, data))
+        except (Damaged, struct.error, KeyError, OSError, ValueError, RuntimeError) as exc:
+            raise InputFileError(self.path, f"cannot read a message back from the recording ({exc})") from None
+        payload = self._chunk_cache[1]
+        if offset + length > len(payload):
+            raise InputFileError(self.path, "a message lies outside its chunk: the recording changed or is damaged")
+        return payload[offset:offset + length]
 
     @staticmethod
     def _decompress(h: dict[str, bytes], data: bytes) -> bytes:
