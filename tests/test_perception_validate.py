@@ -94,3 +94,22 @@ def test_perceive_recorded_camera_topics(tmp_path, capsys):
     # a time with no camera frame near it names the topic
     assert main(["perceive", str(rec), "--frames", "recorded", "--at", "5.0", "--out", str(tmp_path / "q")]) == 2
     assert "/camera/color/image_raw" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_perceive_fitted_and_loaded_colours(recording, tmp_path, capsys):
+    out = tmp_path / "fit"
+    assert main(["perceive", str(recording), "--at", "3.0", "--fit-colours", "--no-images", "--out", str(out)]) == 0
+    ranges = json.loads((out / "hsv_ranges.json").read_text())
+    assert {"red", "green", "blue", "yellow", "grey", "board"} <= set(ranges)
+    assert json.loads((out / "perception.json").read_text())["detection"]["recall"] == 1.0
+    # the fitted file loads back
+    out2 = tmp_path / "load"
+    assert main(["perceive", str(recording), "--at", "3.0", "--hsv", str(out / "hsv_ranges.json"), "--no-images",
+                 "--out", str(out2)]) == 0
+    assert json.loads((out2 / "perception.json").read_text())["detection"]["recall"] == 1.0
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"red": [[[10, 0, 0], [5, 255, 255]]]}')
+    assert main(["perceive", str(recording), "--at", "3.0", "--hsv", str(bad), "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert "bad.json" in err and "red" in err

@@ -33,6 +33,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="twin: render in the twin (default); recorded: the recording's own RGB-D topics")
     p.add_argument("--min-visible", type=float, default=0.5,
                    help="recall counts objects at least this fraction visible (default 0.5)")
+    colours = p.add_mutually_exclusive_group()
+    colours.add_argument("--hsv", metavar="FILE", help="HSV ranges (JSON: colour -> [[lo HSV], [hi HSV]] boxes) "
+                         "replacing the defaults of the colours it names")
+    colours.add_argument("--fit-colours", action="store_true",
+                         help="fit the HSV ranges to the first frame's twin segmentation (written to DIR/hsv_ranges.json)")
     p.add_argument("--no-images", action="store_true", help="skip the per-frame pictures")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--overwrite", action="store_true", help="replace DIR/perception.json if it exists")
@@ -49,6 +54,53 @@ def _times(trace, at, every) -> list[float]:
     if not (np.isfinite(step) and step > 0):
         raise ParameterError("--every", f"expected a positive number of seconds, got {step}")
     return [float(t) for t in np.arange(t0, t1 + 1e-9, step)]
+
+
+def read_hsv_ranges(path: str | Path) -> dict:
+    """HSV ranges from a JSON file (colour -> list of [lo, hi] boxes, OpenCV H in [0, 179]);
+    :class:`ParameterError` naming the file and colour when malformed."""
+    import json
+
+    from ringseg.perception.colour import check_ranges
+
+    p = Path(path)
+    try:
+        obj = json.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise InputFileError(p, "not found") from None
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise InputFileError(p, f"not valid JSON ({exc})") from None
+    if not isinstance(obj, dict):
+        raise InputFileError(p, "expected an object colour -> [[lo H, S, V], [hi H, S, V]] boxes")
+    try:
+        ranges = {str(k): [(tuple(int(x) for x in lo), tuple(int(x) for x in hi)) for lo, hi in v]
+                  for k, v in obj.items()}
+    except (TypeError, ValueError) as exc:
+        raise InputFileError(p, f"expected colour -> list of [[H, S, V], [H, S, V]] boxes ({exc})") from None
+    try:
+        check_ranges(ranges)
+    except ParameterError as exc:
+        raise InputFileError(f"{p}: {exc.where}", exc.what) from None
+    return ranges
+
+
+def fit_colours_from(case: FrameCase) -> dict:
+    """HSV ranges fitted to a twin frame's segmentation (rings and pegs by colour, grey pegs, board)."""
+    from ringseg.model import peg_color
+    from ringseg.perception.colour import fit_hsv_ranges
+
+    if case.segmentation is None:
+        raise ParameterError("--fit-colours", "needs the twin's segmentation (--frames twin)")
+    classes = {}
+    for body, name in case.segmentation.names.items():
+        kind, _, oid = name.partition(":")
+        if kind == "ring":
+            classes[body] = oid
+        elif kind == "peg":
+            classes[body] = peg_color(oid)
+        elif name == "base":
+            classes[body] = "board"
+    return fit_hsv_ranges(case.frame.rgb, case.segmentation.ids, classes)
 
 
 def _set_ring_poses(world, ring_rows: dict[str, np.ndarray]) -> None:
@@ -82,6 +134,7 @@ class FrameCase:
     truth: object
     visible: dict | None
     arms: dict
+    segmentation: object = None
 
 
 def frames_at(trace, scene, times, *, noise: bool, seed: int, source: str = "twin", where: str = "recording"):
@@ -117,8 +170,9 @@ def frames_at(trace, scene, times, *, noise: bool, seed: int, source: str = "twi
                 visible = _visibility(seg, alone)
             else:
                 frame = dataclasses.replace(rgbd_frame_at(trace, t), board_from_camera=scene.board_from_camera)
-                visible = None
-            cases.append(FrameCase(t, frame, res.object_poses(i), visible, arm_states_at(trace, t, board_from_rcm=calib)))
+                visible, seg = None, None
+            cases.append(FrameCase(t, frame, res.object_poses(i), visible, arm_states_at(trace, t, board_from_rcm=calib),
+                                   seg))
     return cases
 
 
@@ -165,7 +219,15 @@ def run(args: argparse.Namespace) -> int:
     scene = scene_for_recording(rec, args.scene)
     times = _times(trace, args.at, args.every)
     cfg = config_for_scene(scene)
+    if args.hsv:
+        cfg = dataclasses.replace(cfg, hsv_ranges={**cfg.hsv_ranges, **read_hsv_ranges(args.hsv)})
+    if args.fit_colours and args.frames != "twin":
+        raise ParameterError("--fit-colours", "needs the twin's segmentation (--frames twin)")
     cases = frames_at(trace, scene, times, noise=args.noise, seed=args.seed, source=args.frames, where=str(rec))
+    if args.fit_colours:
+        ranges = fit_colours_from(cases[0])
+        cfg = dataclasses.replace(cfg, hsv_ranges=ranges)
+        write_json(out / "hsv_ranges.json", {k: [[list(lo), list(hi)] for lo, hi in v] for k, v in ranges.items()})
     comparisons = []
     pictures = []
     for k, case in enumerate(progress(cases, desc="perceive", total=len(cases))):
