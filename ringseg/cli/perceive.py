@@ -66,10 +66,8 @@ def read_hsv_ranges(path: str | Path) -> dict:
     p = Path(path)
     try:
         obj = json.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputFileError(p, "not found") from None
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InputFileError(p, f"not valid JSON ({exc})") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:  # missing, unreadable, not JSON
+        raise InputFileError(p, f"cannot read HSV ranges as JSON ({exc})") from None
     if not isinstance(obj, dict):
         raise InputFileError(p, "expected an object colour -> [[lo H, S, V], [hi H, S, V]] boxes")
     try:
