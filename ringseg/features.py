@@ -40,6 +40,11 @@ class FeatureParams:
         degree: polynomial degree of f1 (paper: 5, giving 6 coefficients per feature).
         f3_tolerance: a feature "changes" over a segment when |end - start| exceeds this fraction of
             its range over the trace (paper silent; 0.05).
+        f3_min_position_m, f3_min_quaternion, f3_min_jaw_rad: an arm *moves* (for f1's arm
+            invariance) when one of its f3 changes also reaches this in the feature's own units
+            (paper silent): 5 mm, 0.02, 0.1 rad. Without it an arm that only drifts (sensor or Test
+            B noise: 1-3 mm, 0.02 in quaternion components) "moves" and the arm invariance is lost.
+            The f3 Booleans themselves keep the relative test (needs ``raw``, the signature in its units).
         f2_slots: ``"acting"`` (default) or ``"count"`` (the paper's sentence read literally, see the
             module doc). ``"acting"``: slot 1 is the arm that moves in the segment (the same order
             as f1; PSM order when both or neither move), slot 2 the other, so "the acting arm holds
@@ -50,10 +55,16 @@ class FeatureParams:
     degree: int = 5
     f3_tolerance: float = 0.05
     f2_slots: str = "acting"
+    f3_min_position_m: float = 0.005
+    f3_min_quaternion: float = 0.02
+    f3_min_jaw_rad: float = 0.1
 
     def check(self) -> None:
         if not 0 <= self.degree <= 10:
             raise ParameterError("degree", f"expected 0..10, got {self.degree}")
+        for name in ("f3_min_position_m", "f3_min_quaternion", "f3_min_jaw_rad"):
+            if getattr(self, name) < 0:
+                raise ParameterError(name, f"expected >= 0, got {getattr(self, name)}")
         if self.f2_slots not in ("count", "acting"):
             raise ParameterError("f2_slots", f"expected 'count' or 'acting', got {self.f2_slots!r}")
         if not 0.0 <= self.f3_tolerance < 1.0:
@@ -253,7 +264,15 @@ def segment_features(time: np.ndarray, filtered: np.ndarray, bounds: Sequence[tu
     changed = np.abs(end - start) > params.f3_tolerance * trace_range
     if active is not None:
         changed &= np.asarray(active, dtype=bool)[None, :]
-    moving = changed.reshape(-1, 2, ARM_WIDTH).any(axis=2)
+    significant = changed
+    if raw is not None:  # an arm moves when a change also reaches the floor in the feature's own units
+        r = np.where(np.isfinite(raw), np.asarray(raw, dtype=float), 0.0)
+        scale = np.abs(r).max(axis=0)
+        scale[scale == 0] = 1.0
+        floor = np.resize([params.f3_min_position_m] * 3 + [params.f3_min_quaternion] * 4 + [params.f3_min_jaw_rad],
+                          N_FEATURES)
+        significant = changed & (np.abs(end - start) * scale > floor)
+    moving = significant.reshape(-1, 2, ARM_WIDTH).any(axis=2)
     coefs = batch_polynomials(time, filtered, i0, i1, params.degree)
     f1 = np.empty((len(b), N_FEATURES * (params.degree + 1)))
     f3 = np.empty((len(b), N_FEATURES), dtype=bool)

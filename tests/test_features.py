@@ -126,3 +126,15 @@ def test_batch_polynomials_match_one_by_one():
     for k in range(len(i0)):
         want = polynomial_coefficients(t[i0[k]:i1[k]], y[i0[k]:i1[k]], 5)
         assert np.allclose(got[k], want, rtol=1e-6, atol=1e-9)
+
+
+def test_a_drifting_arm_does_not_move():
+    t, v = _trace()
+    raw = v.copy()
+    raw[:, 0] *= 0.05                       # PSM1 x: a 5 cm move between 2 and 5 s (m)
+    raw[:, 8] = 0.05 + 0.002 * np.sin(t)    # PSM2 x drifts by 2 mm: a real change by f3's relative test
+    filt = raw / np.abs(raw).max(axis=0).clip(1e-12)
+    f = segment_features(t, filt, [(2.0, 5.0)], [None], raw=raw)
+    assert f.f3[0][8]                                   # the drift shows in f3 ...
+    assert f.acting[0].tolist() == [True, False]        # ... but PSM2 does not count as moving
+    assert np.all(f.f1[0].reshape(16, 6)[8:] == 0)
