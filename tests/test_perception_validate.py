@@ -113,3 +113,12 @@ def test_perceive_fitted_and_loaded_colours(recording, tmp_path, capsys):
     assert main(["perceive", str(recording), "--at", "3.0", "--hsv", str(bad), "--out", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err
     assert "bad.json" in err and "red" in err
+
+
+def test_agreement_over_visible_objects():
+    truth = frozenset({("on", "red", "grey0"), ("reachable", "PSM1", "peg", "grey0"), ("closed_gripper", "PSM1")})
+    seen = frozenset({("closed_gripper", "PSM1")})  # the grey0 peg is hidden under the ring
+    f = compare(TRUTH, TRUTH, visible={"peg:grey0": 0.1}, fluents_truth=truth, fluents_perceived=seen)
+    _, details = summarize([f])
+    assert details["fluent_agreement_visible_objects"] == 1.0
+    assert summarize([f])[0]["fluent_agreement"] == pytest.approx(1 / 3)

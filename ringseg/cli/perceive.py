@@ -258,5 +258,6 @@ def print_summary(name: str, source: str, noise: bool, min_visible: float, main:
     print(f"  detection: precision {d['precision']}, recall {d['recall']} (objects >= {min_visible:.0%} visible)")
     print(f"  fluent agreement {main['fluent_agreement']:.4f}  (" + ", ".join(
         f"{k} {v:.3f}" for k, v in details["fluent_agreement_by_kind"].items()) + ")")
+    print(f"  fluent agreement over objects >= {min_visible:.0%} visible: {details['fluent_agreement_visible_objects']:.4f}")
     print(f"  {main['ms_per_frame']} ms per frame (perception + fluents, wall clock; "
           f"{details.get('cpu_ms_per_frame')} ms CPU)")

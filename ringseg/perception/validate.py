@@ -84,7 +84,8 @@ def summarize(frames: Sequence[FrameComparison], min_visible: float = 0.5) -> tu
 
     ``perception.json`` keys: ``ring_center_error_mm`` and ``peg_tip_error_mm`` ({median, p95, max}),
     ``detection`` ({precision, recall}), ``fluent_agreement`` (fraction), ``ms_per_frame``. The details
-    add per fluent kind agreement, the base error, counts and the per-frame records.
+    add per fluent kind agreement, the agreement over atoms of objects at least ``min_visible``
+    visible, the base error, counts and the per-frame records.
     """
     ring = [e for f in frames for k, e in f.errors.items() if k.startswith("ring:")]
     peg = [e for f in frames for k, e in f.errors.items() if k.startswith("peg:")]
@@ -95,6 +96,8 @@ def summarize(frames: Sequence[FrameComparison], min_visible: float = 0.5) -> tu
     precision = n_tp / (n_tp + n_fp) if n_tp + n_fp else None
     recall = n_tp_vis / n_vis if n_vis else None
     agree = fluent_agreement([(f.fluents_truth, f.fluents_perceived) for f in frames])
+    agree_vis = fluent_agreement([(visible_atoms(f.fluents_truth, f.visible, min_visible),
+                                   visible_atoms(f.fluents_perceived, f.visible, min_visible)) for f in frames])
     ms = 1e3 * float(np.mean([f.seconds for f in frames])) if frames else None
     main = {
         "ring_center_error_mm": _stats_mm(ring),
@@ -108,6 +111,7 @@ def summarize(frames: Sequence[FrameComparison], min_visible: float = 0.5) -> tu
         "frames": len(frames),
         "cpu_ms_per_frame": round(1e3 * float(np.mean([f.cpu_seconds for f in frames])), 2) if frames else None,
         "fluent_agreement_by_kind": {k: round(v, 4) for k, v in agree.items() if k != "all"},
+        "fluent_agreement_visible_objects": round(agree_vis["all"], 4),
         "base_error_mm": _stats_mm([f.base_error for f in frames if f.base_error is not None]),
         "counts": {"true_positives": n_tp, "false_positives": n_fp, "visible_objects": n_vis,
                    "visible_found": n_tp_vis, "min_visible": min_visible},
@@ -119,6 +123,21 @@ def summarize(frames: Sequence[FrameComparison], min_visible: float = 0.5) -> tu
                        "ms": round(f.seconds * 1e3, 2)} for f in frames],
     }
     return main, details
+
+
+def atom_objects(atom: tuple) -> tuple[str, ...]:
+    """The object ids (``ring:red``, ``peg:grey1``) an atom is about."""
+    head = atom[0]
+    if head == "on":
+        return (f"ring:{atom[1]}", f"peg:{atom[2]}")
+    if head in ("at", "in_hand", "reachable"):
+        return (f"{atom[2]}:{atom[3]}",)
+    return ()
+
+
+def visible_atoms(atoms: frozenset, visible: Mapping[str, float], min_visible: float) -> frozenset:
+    """The atoms whose objects are all at least ``min_visible`` visible."""
+    return frozenset(a for a in atoms if all(visible.get(o, 1.0) >= min_visible for o in atom_objects(a)))
 
 
 def disagreeing_kinds(f: FrameComparison) -> set[str]:
