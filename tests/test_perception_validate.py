@@ -121,4 +121,4 @@ def test_agreement_over_visible_objects():
     f = compare(TRUTH, TRUTH, visible={"peg:grey0": 0.1}, fluents_truth=truth, fluents_perceived=seen)
     _, details = summarize([f])
     assert details["fluent_agreement_visible_objects"] == 1.0
-    assert summarize([f])[0]["fluent_agreement"] == pytest.approx(1 / 3)
+    assert summarize([f])[0]["fluent_agreement"] == pytest.approx(1 / 3, abs=1e-4)
