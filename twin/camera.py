@@ -71,13 +71,18 @@ class Segmentation:
         return {self.names.get(int(i), f"body{int(i)}"): int(c) for i, c in zip(ids, counts)}
 
 
-def projection_matrix(K: CameraIntrinsics, near: float = NEAR_M, far: float = FAR_M) -> np.ndarray:
-    """(4, 4) OpenGL projection reproducing the OpenCV pinhole ``K`` exactly (see module docstring)."""
-    w, h = K.width, K.height
+def projection_matrix(K: CameraIntrinsics, near: float = NEAR_M, far: float = FAR_M,
+                      window: tuple[int, int, int, int] | None = None) -> np.ndarray:
+    """(4, 4) OpenGL projection reproducing the OpenCV pinhole ``K`` exactly (see module docstring).
+
+    ``window`` = (u0, v0, u1, v1) pixels (end exclusive): the projection of that sub-image alone, whose
+    pixel (u - u0, v - v0) samples exactly what pixel (u, v) of the whole image samples."""
+    u0, v0, u1, v1 = window if window is not None else (0, 0, K.width, K.height)
+    w, h = u1 - u0, v1 - v0
     # An ideal rasteriser sampling pixel centres needs cx + 0.5, cy + 0.5 here; PyBullet's TinyRenderer
     # samples pixel (u, v) half a pixel left and half a pixel down of that, which these offsets undo
     # (measured: back-projected peg surfaces then agree to 0.01 mm; tests/test_twin_camera.py).
-    cx_gl, cy_gl = K.cx - 0.5 + 0.5, K.cy + 0.5 + 0.5
+    cx_gl, cy_gl = K.cx - u0 - 0.5 + 0.5, K.cy - v0 + 0.5 + 0.5
     P = np.zeros((4, 4))
     P[0, 0] = 2 * K.fx / w
     P[0, 2] = 1 - 2 * cx_gl / w
@@ -101,19 +106,119 @@ def depth_from_buffer(d: np.ndarray, near: float = NEAR_M, far: float = FAR_M) -
     return np.where(d >= 1.0, 0.0, z).astype(np.float32)
 
 
+def render_buffers(client: int, K: CameraIntrinsics, board_from_camera: np.ndarray, *,
+                   window: tuple[int, int, int, int] | None = None, segmentation: bool = True,
+                   renderer: int = pb.ER_TINY_RENDERER) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """One ``getCameraImage`` of ``client``'s world, of the whole image or of ``window`` (u0, v0, u1, v1):
+    rgba (h, w, 4) uint8, the OpenGL depth buffer (h, w) float32 in [0, 1] and, with ``segmentation``,
+    body ids (h, w) int32 (-1: nothing). No shadows; no segmentation pass when not asked
+    (``ER_NO_SEGMENTATION_MASK``); PyBullet's numpy arrays are reshaped, not copied."""
+    u0, v0, u1, v1 = window if window is not None else (0, 0, K.width, K.height)
+    w, h = u1 - u0, v1 - v0
+    view = view_matrix(board_from_camera)
+    proj = projection_matrix(K, window=window)
+    _, _, rgba, depth, seg = pb.getCameraImage(
+        w, h, viewMatrix=view.T.reshape(-1).tolist(), projectionMatrix=proj.T.reshape(-1).tolist(),
+        renderer=renderer, shadow=0, flags=0 if segmentation else pb.ER_NO_SEGMENTATION_MASK,
+        physicsClientId=client)
+    rgba = np.asarray(rgba, dtype=np.uint8).reshape(h, w, 4)
+    depth = np.asarray(depth, dtype=np.float32).reshape(h, w)
+    ids = np.asarray(seg, dtype=np.int32).reshape(h, w) if segmentation else None
+    return rgba, depth, ids
+
+
 def render_arrays(client: int, K: CameraIntrinsics, board_from_camera: np.ndarray,
                   renderer: int = pb.ER_TINY_RENDERER) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Render ``client``'s world: rgb (h, w, 3) uint8, depth (h, w) float32 m (0: nothing), ids (h, w) int32."""
-    view = view_matrix(board_from_camera)
-    proj = projection_matrix(K)
-    _, _, rgba, depth, seg = pb.getCameraImage(
-        K.width, K.height, viewMatrix=view.T.reshape(-1).tolist(), projectionMatrix=proj.T.reshape(-1).tolist(),
-        renderer=renderer, physicsClientId=client)
-    rgba = np.asarray(rgba, dtype=np.uint8).reshape(K.height, K.width, 4)
-    ids = np.asarray(seg, dtype=np.int32).reshape(K.height, K.width)
-    depth_m = depth_from_buffer(np.asarray(depth, dtype=np.float32).reshape(K.height, K.width))
+    layer = render_layer(client, K, board_from_camera, renderer=renderer)
+    return layer.rgb, layer.depth_m, layer.ids
+
+
+@dataclass(frozen=True)
+class Layer:
+    """A whole rendered image: ``rgb`` (h, w, 3) uint8, ``buffer`` (h, w) float32 OpenGL depth (what
+    other renders are depth-tested against), ``depth_m`` (h, w) float32 m (0: nothing), ``ids`` (h, w)
+    int32 body ids (-1: nothing)."""
+
+    rgb: np.ndarray
+    buffer: np.ndarray
+    depth_m: np.ndarray
+    ids: np.ndarray
+
+
+def render_layer(client: int, K: CameraIntrinsics, board_from_camera: np.ndarray,
+                 renderer: int = pb.ER_TINY_RENDERER) -> Layer:
+    """Render every visible body of ``client`` into a :class:`Layer` (with segmentation)."""
+    rgba, buf, ids = render_buffers(client, K, board_from_camera, renderer=renderer)
+    depth_m = depth_from_buffer(buf)
     depth_m[ids < 0] = 0.0
-    return np.ascontiguousarray(rgba[:, :, :3]), depth_m, ids
+    return Layer(rgb=np.ascontiguousarray(rgba[:, :, :3]), buffer=buf, depth_m=depth_m, ids=ids)
+
+
+def composite(base: Layer, window: tuple[int, int, int, int] | None, rgba: np.ndarray | None = None,
+              buffer: np.ndarray | None = None, ids: np.ndarray | None = None, *,
+              with_ids: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """Depth-test a render of ``window`` (``rgba``, ``buffer``, ``ids`` from :func:`render_buffers`, the
+    bodies of ``base`` hidden) against ``base``: new rgb, depth_m and (``with_ids``) ids arrays of the
+    whole image. For opaque bodies without shadows this is the z-buffer's own rule, so the result is the
+    render of both together. ``window`` None: nothing to add (copies of ``base``)."""
+    rgb, depth_m = base.rgb.copy(), base.depth_m.copy()
+    out_ids = base.ids.copy() if with_ids else None
+    if window is None:
+        return rgb, depth_m, out_ids
+    u0, v0, u1, v1 = window
+    # strictly nearer than what is there (the background's buffer value is the clear value, < 1)
+    drawn = buffer < base.buffer[v0:v1, u0:u1]
+    rgb[v0:v1, u0:u1][drawn] = rgba[:, :, :3][drawn]
+    depth_m[v0:v1, u0:u1][drawn] = depth_from_buffer(buffer[drawn])
+    if out_ids is not None:
+        out_ids[v0:v1, u0:u1][drawn] = ids[drawn]
+    return rgb, depth_m, out_ids
+
+
+def pixel_window(K: CameraIntrinsics, board_from_camera: np.ndarray, points: np.ndarray,
+                 pad: int = 2) -> tuple[int, int, int, int] | None:
+    """The pixel window (u0, v0, u1, v1), end exclusive, holding the projections of ``points`` (n, 3)
+    (board frame, m) plus ``pad`` pixels, clipped to the image; None when it misses the image; the whole
+    image when a point is not in front of the near plane (TinyRenderer does not clip there)."""
+    T = np.asarray(board_from_camera, float)
+    cam = (np.asarray(points, float) - T[:3, 3]) @ T[:3, :3]
+    if len(cam) == 0:
+        return None
+    if np.any(cam[:, 2] <= NEAR_M):
+        return 0, 0, K.width, K.height
+    u = K.fx * cam[:, 0] / cam[:, 2] + K.cx
+    v = K.fy * cam[:, 1] / cam[:, 2] + K.cy
+    u0, u1 = max(int(np.floor(u.min())) - pad, 0), min(int(np.ceil(u.max())) + pad + 1, K.width)
+    v0, v1 = max(int(np.floor(v.min())) - pad, 0), min(int(np.ceil(v.max())) + pad + 1, K.height)
+    if u0 >= u1 or v0 >= v1:
+        return None
+    return u0, v0, u1, v1
+
+
+_CORNER_SIGNS = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
+
+
+def box_corners(half_extents, position=(0.0, 0.0, 0.0), quaternion=(0.0, 0.0, 0.0, 1.0)) -> np.ndarray:
+    """(8, 3) corners of a box of ``half_extents`` (3,) centred at ``position`` turned by ``quaternion``."""
+    from ringseg.rotations import matrix_from_quat
+
+    return (_CORNER_SIGNS * np.asarray(half_extents, float)) @ matrix_from_quat(np.asarray(quaternion)).T + position
+
+
+def visual_corners(client: int, body: int) -> dict[int, np.ndarray] | None:
+    """Link index (-1: base) -> (8 k, 3) corners of boxes holding its k primitive visual shapes, in the
+    link frame (m); None when a visual is a mesh or of another kind (its extent is not known here)."""
+    half_of = {pb.GEOM_BOX: lambda d: np.asarray(d[:3]) / 2, pb.GEOM_SPHERE: lambda d: np.full(3, d[0]),
+               pb.GEOM_CYLINDER: lambda d: np.array([d[1], d[1], d[0] / 2]),
+               pb.GEOM_CAPSULE: lambda d: np.array([d[1], d[1], d[0] / 2 + d[1]])}
+    out: dict[int, list[np.ndarray]] = {}
+    for vis in pb.getVisualShapeData(body, physicsClientId=client):
+        link, geom, dims, pos, orn = vis[1], vis[2], vis[3], vis[5], vis[6]
+        if geom not in half_of:
+            return None
+        out.setdefault(link, []).append(box_corners(half_of[geom](dims), pos, orn))
+    return {link: np.concatenate(c) for link, c in out.items()}
 
 
 @functools.lru_cache(maxsize=8)

@@ -63,6 +63,8 @@ class World:
     def __init__(self, scene: Scene, *, gui: bool = False):
         self.scene = scene
         self.client = pb.connect(pb.GUI if gui else pb.DIRECT)
+        #: render in layers (a cached static image + a window of what moves); False: one whole render
+        self.layered = not gui
         self._tmp = tempfile.TemporaryDirectory(prefix="ringseg-twin-")
         try:
             self._build()
@@ -114,6 +116,7 @@ class World:
         self._jaw: dict[str, float | None] = {a: None for a in self.robots}
         self._prev_jaw: dict[str, float | None] = {a: None for a in self.robots}
         self._pending = 0.0
+        self._init_render_layers()
         self.time = 0.0
         #: incremented whenever a ring may have moved or changed status
         self.ring_version = 0
@@ -332,6 +335,88 @@ class World:
         return ObjectPoses(rings=rings, pegs=pegs, base=s.base_center, ring_radius=s.ring_radius, confidence=conf)
 
     # ------------------------------------------------------------------------------------ camera
+    def _init_render_layers(self) -> None:
+        from twin import camera
+
+        c, s = self.client, self.scene
+        # each body's per-link colours, to hide a body (alpha 0: TinyRenderer skips it) and show it again
+        self._colours: dict[int, dict[int, tuple]] = {}
+        for body in self.names:
+            self._colours[body] = {}
+            for vis in pb.getVisualShapeData(body, physicsClientId=c):
+                self._colours[body].setdefault(vis[1], tuple(vis[7]))
+        self._arm_corners: dict[str, tuple[list[int], list[np.ndarray]] | None] = {}
+        for arm, r in self.robots.items():
+            corners = camera.visual_corners(c, r.body)
+            self._arm_corners[arm] = None if corners is None else (list(corners), list(corners.values()))
+        out = s.ring_radius + s.tube_radius
+        self._ring_corners = camera.box_corners((out, out, s.tube_radius))
+        self._static: tuple[tuple, camera.Layer] | None = None
+
+    def _show(self, bodies: list[int], visible: bool) -> None:
+        for body in bodies:
+            for link, rgba in self._colours[body].items():
+                pb.changeVisualShape(body, link, rgbaColor=rgba if visible else (*rgba[:3], 0.0),
+                                     physicsClientId=self.client)
+
+    def _moving_points(self, rings: list[_Ring]) -> np.ndarray | None:
+        """(n, 3) board-frame corners of boxes around everything that moves (arms, ``rings``); None when
+        an arm's visuals have no known extent."""
+        from ringseg.rotations import matrix_from_quat
+
+        pts = []
+        for arm, r in self.robots.items():
+            known = self._arm_corners[arm]
+            if known is None:
+                return None
+            links, corners = known
+            poses = [pb.getBasePositionAndOrientation(r.body, physicsClientId=self.client) if link < 0 else None
+                     for link in links]
+            moving = [link for link in links if link >= 0]
+            states = iter(pb.getLinkStates(r.body, moving, computeForwardKinematics=True,
+                                           physicsClientId=self.client) if moving else [])
+            poses = [p if p is not None else next(states)[4:6] for p in poses]
+            R = matrix_from_quat(np.array([q for _, q in poses]))
+            for (pos, _), Rk, ck in zip(poses, R, corners):
+                pts.append(ck @ Rk.T + pos)
+        for ring in rings:
+            pos, q = pb.getBasePositionAndOrientation(ring.body, physicsClientId=self.client)
+            pts.append(self._ring_corners @ matrix_from_quat(np.array(q)).T + pos)
+        return np.concatenate(pts) if pts else np.zeros((0, 3))
+
+    def _render_layered(self, with_segmentation: bool):
+        """rgb, depth (m), ids (None unless ``with_segmentation``): the board, pegs and resting rings come
+        from a cached render (made again when a resting ring moved or the set of resting rings changed);
+        the arms and moving rings are rendered alone, in the pixel window they can cover, and depth-tested
+        against it (:func:`twin.camera.composite`). The result equals one whole render."""
+        from twin import camera
+
+        s, c = self.scene, self.client
+        resting = [r for r in self.rings.values() if r.holder is None and r.status != "falling"]
+        moving_rings = [r for r in self.rings.values() if r.holder is not None or r.status == "falling"]
+        moving = [r.body for r in self.robots.values()] + [r.body for r in moving_rings]
+        fixed = [self.plate, *self.pegs.values(), *(r.body for r in resting)]
+        key = tuple((r.body, *pb.getBasePositionAndOrientation(r.body, physicsClientId=c)) for r in resting)
+        if self._static is None or self._static[0] != key:
+            self._show(moving, False)
+            try:
+                self._static = key, camera.render_layer(c, s.camera, s.board_from_camera)
+            finally:
+                self._show(moving, True)
+        base = self._static[1]
+        points = self._moving_points(moving_rings)
+        window = (0, 0, s.camera.width, s.camera.height) if points is None else \
+            camera.pixel_window(s.camera, s.board_from_camera, points)
+        if window is None:
+            return camera.composite(base, None, with_ids=with_segmentation)
+        self._show(fixed, False)
+        try:
+            rgba, buf, ids = camera.render_buffers(c, s.camera, s.board_from_camera, window=window,
+                                                   segmentation=with_segmentation)
+        finally:
+            self._show(fixed, True)
+        return camera.composite(base, window, rgba, buf, ids, with_ids=with_segmentation)
+
     def render(self, noise=None, seed: int | None = None, with_segmentation: bool = False):
         """Render the scene camera: an :class:`RGBDFrame` (``time`` = world time, ``board_from_camera``
         set); with ``with_segmentation`` a tuple ``(frame, twin.camera.Segmentation)``. ``noise`` is a
@@ -346,7 +431,10 @@ class World:
         for a in clamped:
             rb.set_joints(self.robots[a], self._q[a], self._jaw[a], clamp=True)
         try:
-            rgb, depth, seg = camera.render_arrays(self.client, self.scene.camera, self.scene.board_from_camera)
+            if self.layered:
+                rgb, depth, seg = self._render_layered(with_segmentation)
+            else:
+                rgb, depth, seg = camera.render_arrays(self.client, self.scene.camera, self.scene.board_from_camera)
         finally:
             for a in clamped:
                 rb.set_joints(self.robots[a], self._q[a], self._jaw[a])

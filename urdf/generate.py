@@ -47,6 +47,10 @@ SHAFT_RADIUS_M = 0.0042  # an 8.4 mm instrument shaft
 #: instrument reaches above the default camera, and PyBullet's TinyRenderer (no near-plane clipping)
 #: then rasterises it across the whole image, costing ~50 ms a frame; 0.20 m stays below the camera.
 SHAFT_DRAWN_M = 0.20
+#: The drawn shaft is this many cylinders end to end. TinyRenderer visits every pixel of each triangle's
+#: screen bounding box, and one cylinder's side triangles run the whole shaft length: across the image
+#: diagonally, two shafts cost 16 ms a frame; in 8 pieces 3 ms (benchmarks/bench_twin.py, docs/twin.md).
+SHAFT_PIECES = 8
 
 
 @dataclass(frozen=True)
@@ -122,6 +126,12 @@ def _bar_along_z(length: float, radius: float, z0: float, material: str) -> str:
                    _trans(z=z0 + length / 2), material)
 
 
+def _bar_in_pieces(length: float, radius: float, z0: float, material: str, pieces: int) -> str:
+    """:func:`_bar_along_z` drawn as ``pieces`` equal cylinders end to end (same outline, cheaper to render)."""
+    step = length / pieces
+    return "".join(_bar_along_z(step, radius, z0 + k * step, material) for k in range(pieces))
+
+
 def _link(name: str, visuals: str = "", mass: float = 0.05) -> str:
     return f'  <link name="{name}">{_inertial(mass)}{visuals}</link>\n'
 
@@ -181,8 +191,12 @@ def psm_urdf(name: str = "psm") -> str:
     spine = _visual(f'<box size="0.03 0.03 {_f(spine_len)}"/>', Tspine, "arm")
     links = {"yaw_link": spine,
              "pitch_link": "",
-             "insertion_link": _visual('<box size="0.02 0.02 0.06"/>', _trans(z=-0.03), "arm"),
-             "roll_link": _bar_along_z(-SHAFT_DRAWN_M, SHAFT_RADIUS_M, -0.004, "shaft"),
+             # the instrument's carriage, on top of the drawn shaft (d of the roll joint from the insertion
+             # frame down to the shaft's top end): where the real one is (0.42 m up) it would be above the
+             # camera whenever the instrument is inserted, and a render would then need the whole image
+             "insertion_link": _visual('<box size="0.02 0.02 0.06"/>',
+                                       _trans(z=DH_CLASSIC_LND[3][2] - 0.004 - SHAFT_DRAWN_M - 0.03), "arm"),
+             "roll_link": _bar_in_pieces(-SHAFT_DRAWN_M, SHAFT_RADIUS_M, -0.004, "shaft", SHAFT_PIECES),
              "wrist_pitch_link": _visual('<box size="0.006 0.006 0.008"/>', np.eye(4), "dark"),
              "wrist_yaw_link": _visual('<box size="0.005 0.005 0.004"/>', np.eye(4), "dark")}
     parent = "rcm"
