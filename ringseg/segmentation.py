@@ -209,7 +209,8 @@ def second_derivative(time: np.ndarray, filtered: np.ndarray, params: Segmentati
     so ``savgol_filter``'s edge fits are not needed).
     """
     kernel = _savgol_kernel(params.savgol_window, params.savgol_polyorder, round(1.0 / _rate(time), 9))
-    return convolve1d(np.asarray(filtered, dtype=float), kernel, axis=0, mode="nearest")
+    columns = np.ascontiguousarray(np.asarray(filtered, dtype=float).T)  # time contiguous: 2-3x faster
+    return convolve1d(columns, kernel, axis=-1, mode="nearest").T
 
 
 @lru_cache(maxsize=32)
