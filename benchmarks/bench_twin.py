@@ -3,13 +3,15 @@
 Run ``python benchmarks/bench_twin.py [--minutes 10] [--renders 30]``. Targets (issue 3): replay of a
 two-arm 100 Hz 10-minute trace >= 100x real time (no rendering); a 640x480 RGB-D render <= 25 ms with
 ER_TINY_RENDERER; depth to point cloud <= 10 ms. Each figure is printed with a baseline measured in the
-same process (numpy FK of the same joints; an empty-world render; a bare numpy back-projection).
-The machine is shared: wall-clock and CPU times are both printed.
+same process (numpy FK of the same joints; the same frame as one whole render, and an empty-world
+render; a bare numpy back-projection). The machine is shared: wall-clock and CPU (``time.process_time``)
+times are both printed, with the load average.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -64,7 +66,11 @@ def bench_replay(minutes: float) -> None:
     print(f"replay: {n} samples x 2 arms ({trace.duration / 60:.1f} min at 100 Hz) in {wall:.2f} s wall "
           f"({cpu:.2f} s CPU): {trace.duration / wall:.0f}x real time wall, {trace.duration / cpu:.0f}x CPU "
           f"[target >= 100x]; {1e6 * wall / n:.1f} us a sample; numpy FK baseline {base_wall:.3f} s "
-          f"(replay/baseline = {wall / base_wall:.0f})")
+          f"(replay/baseline = {wall / base_wall:.0f}); {_load()}")
+
+
+def _load() -> str:
+    return "load average " + " ".join(f"{x:.2f}" for x in os.getloadavg())
 
 
 def bench_render(renders: int) -> camera.RGBDFrame:
@@ -72,10 +78,15 @@ def bench_render(renders: int) -> camera.RGBDFrame:
     with World(scene) as w:
         w.set_arm("PSM1", np.array([0.2, 0.45, 0.14, 0.3, 0.2, 0.1]), 0.5)
         w.set_arm("PSM2", np.array([-0.1, 0.4, 0.13, -0.3, 0.0, 0.2]), 0.2)
-        w.render()
+        w0, c0 = time.perf_counter(), time.process_time()
+        w.render()  # the first render also makes the cached layer of what does not move
+        first_wall, first_cpu = time.perf_counter() - w0, time.process_time() - c0
         wall, cpu = _timed(w.render, renders)
-        seg_wall, _ = _timed(lambda: w.render(with_segmentation=True), max(3, renders // 5))
-        noisy_wall, _ = _timed(lambda: w.render(noise=camera.DepthNoise(), seed=1), max(3, renders // 5))
+        seg_wall, seg_cpu = _timed(lambda: w.render(with_segmentation=True), max(3, renders // 3))
+        noisy_wall, noisy_cpu = _timed(lambda: w.render(noise=camera.DepthNoise(), seed=1), max(3, renders // 3))
+        w.layered = False  # the same frame as one whole render (the path before the layers)
+        whole_wall, whole_cpu = _timed(w.render, max(3, renders // 3))
+        w.layered = True
         frame = w.render()
         for arm in w.robots:
             w.set_arm(arm, np.zeros(6), 0.5)  # instruments pulled back to the RCM: out of the view
@@ -86,12 +97,15 @@ def bench_render(renders: int) -> camera.RGBDFrame:
         for body in list(empty.names):
             pb.removeBody(body, physicsClientId=empty.client)
         empty.names.clear()
-        base_wall, _ = _timed(lambda: camera.render_arrays(empty.client, scene.camera, scene.board_from_camera), renders)
-    print(f"render 640x480 RGB + depth + ids (ER_TINY_RENDERER): median {1000 * wall:.1f} ms wall "
-          f"({1000 * cpu:.1f} ms CPU) [target <= 25 ms]; with segmentation {1000 * seg_wall:.1f} ms, with depth "
-          f"noise {1000 * noisy_wall:.1f} ms; empty-world baseline {1000 * base_wall:.1f} ms "
-          f"(scene/empty = {wall / base_wall:.1f}); arms parked out of view {1000 * parked:.1f} ms wall "
-          f"({1000 * parked_cpu:.1f} ms CPU)")
+        base_wall, base_cpu = _timed(lambda: camera.render_arrays(empty.client, scene.camera, scene.board_from_camera),
+                                     renders)
+    print(f"render 640x480 RGB + depth (ER_TINY_RENDERER), both instruments over the board: median "
+          f"{1000 * wall:.1f} ms wall ({1000 * cpu:.1f} ms CPU) [target <= 25 ms]; + ids {1000 * seg_wall:.1f} ms "
+          f"({1000 * seg_cpu:.1f} CPU); + depth noise {1000 * noisy_wall:.1f} ms ({1000 * noisy_cpu:.1f} CPU); "
+          f"first render (makes the static layer) {1000 * first_wall:.1f} ms ({1000 * first_cpu:.1f} CPU); "
+          f"arms parked out of view {1000 * parked:.1f} ms ({1000 * parked_cpu:.1f} CPU); baselines: the same "
+          f"frame as one whole render {1000 * whole_wall:.1f} ms ({1000 * whole_cpu:.1f} CPU, whole/layered = "
+          f"{whole_cpu / cpu:.1f} CPU), empty world {1000 * base_wall:.1f} ms ({1000 * base_cpu:.1f} CPU); {_load()}")
     return frame
 
 
@@ -105,11 +119,12 @@ def bench_cloud(frame) -> None:
         z = frame.depth_m
         return np.stack([(u - K.cx) / K.fx * z, (v - K.cy) / K.fy * z, z], axis=-1)
 
-    base, _ = _timed(bare, 30)
-    pc_wall, _ = _timed(lambda: camera.to_open3d(camera.frame_to_cloud(frame)), 10)
+    base, base_cpu = _timed(bare, 30)
+    pc_wall, pc_cpu = _timed(lambda: camera.to_open3d(camera.frame_to_cloud(frame)), 10)
     print(f"depth to cloud: {k} points (board frame, with colour) in {1000 * wall:.2f} ms wall "
-          f"({1000 * cpu:.2f} ms CPU) [target <= 10 ms]; + open3d PointCloud {1000 * pc_wall:.2f} ms; "
-          f"bare numpy back-projection baseline {1000 * base:.2f} ms")
+          f"({1000 * cpu:.2f} ms CPU) [target <= 10 ms]; + open3d PointCloud {1000 * pc_wall:.2f} ms "
+          f"({1000 * pc_cpu:.2f} CPU); bare numpy back-projection baseline {1000 * base:.2f} ms "
+          f"({1000 * base_cpu:.2f} CPU); {_load()}")
 
 
 def bench_parity() -> None:
@@ -144,6 +159,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--minutes", type=float, default=10.0, help="length of the replayed trace (10)")
     ap.add_argument("--renders", type=int, default=30, help="renders to time (30)")
     args = ap.parse_args(argv)
+    print(f"start: {_load()} (1, 5, 15 min; {os.cpu_count()} cores; shared machine: CPU time is the fairer figure)")
     bench_replay(args.minutes)
     frame = bench_render(args.renders)
     bench_cloud(frame)

@@ -22,6 +22,8 @@ from ringseg.model import CameraIntrinsics, RGBDFrame
 
 NEAR_M, FAR_M = 0.02, 3.0
 _GL_FROM_CV = np.diag([1.0, -1.0, -1.0, 1.0])
+#: A pixel window (u0, v0, u1, v1) of an image, end exclusive.
+Window = tuple[int, int, int, int]
 
 
 @dataclass(frozen=True)
@@ -45,11 +47,21 @@ class DepthNoise:
         """A noisy copy of ``depth_m`` (h, w) float32; invalid pixels (0) stay 0."""
         valid = depth_m > 0
         z = depth_m.astype(np.float64)
-        z = z + rng.standard_normal(z.shape) * self.sigma_at_1m * z * z
+        e = rng.standard_normal(z.shape)  # in place below: the same operations in the same order
+        e *= self.sigma_at_1m
+        e *= z
+        e *= z
+        z += e
         if self.quantum_m > 0:
-            z = np.round(z / self.quantum_m) * self.quantum_m
-        keep = valid & (rng.random(z.shape) >= self.dropout) & (z > 0)
-        return np.where(keep, z, 0.0).astype(np.float32)
+            z /= self.quantum_m
+            np.round(z, out=z)
+            z *= self.quantum_m
+        keep = rng.random(z.shape) >= self.dropout
+        keep &= valid
+        keep &= z > 0
+        out = z.astype(np.float32)
+        out[~keep] = 0.0
+        return out
 
 
 @dataclass(frozen=True)
@@ -72,7 +84,7 @@ class Segmentation:
 
 
 def projection_matrix(K: CameraIntrinsics, near: float = NEAR_M, far: float = FAR_M,
-                      window: tuple[int, int, int, int] | None = None) -> np.ndarray:
+                      window: Window | None = None) -> np.ndarray:
     """(4, 4) OpenGL projection reproducing the OpenCV pinhole ``K`` exactly (see module docstring).
 
     ``window`` = (u0, v0, u1, v1) pixels (end exclusive): the projection of that sub-image alone, whose
@@ -107,7 +119,7 @@ def depth_from_buffer(d: np.ndarray, near: float = NEAR_M, far: float = FAR_M) -
 
 
 def render_buffers(client: int, K: CameraIntrinsics, board_from_camera: np.ndarray, *,
-                   window: tuple[int, int, int, int] | None = None, segmentation: bool = True,
+                   window: Window | None = None, segmentation: bool = True,
                    renderer: int = pb.ER_TINY_RENDERER) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """One ``getCameraImage`` of ``client``'s world, of the whole image or of ``window`` (u0, v0, u1, v1):
     rgba (h, w, 4) uint8, the OpenGL depth buffer (h, w) float32 in [0, 1] and, with ``segmentation``,
@@ -155,45 +167,71 @@ def render_layer(client: int, K: CameraIntrinsics, board_from_camera: np.ndarray
     return Layer(rgb=np.ascontiguousarray(rgba[:, :, :3]), buffer=buf, depth_m=depth_m, ids=ids)
 
 
-def composite(base: Layer, window: tuple[int, int, int, int] | None, rgba: np.ndarray | None = None,
-              buffer: np.ndarray | None = None, ids: np.ndarray | None = None, *,
+def composite(base: Layer, parts: list[tuple[Window, np.ndarray, np.ndarray, np.ndarray | None]], *,
               with_ids: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-    """Depth-test a render of ``window`` (``rgba``, ``buffer``, ``ids`` from :func:`render_buffers`, the
-    bodies of ``base`` hidden) against ``base``: new rgb, depth_m and (``with_ids``) ids arrays of the
-    whole image. For opaque bodies without shadows this is the z-buffer's own rule, so the result is the
-    render of both together. ``window`` None: nothing to add (copies of ``base``)."""
+    """Depth-test renders of windows against ``base``: ``parts`` are (window, rgba, buffer, ids) from
+    :func:`render_buffers` with the bodies of ``base`` hidden (ids may be None unless ``with_ids``).
+    Returns new rgb, depth_m and (``with_ids``) ids arrays of the whole image. For opaque bodies without
+    shadows this is the z-buffer's own rule, so the result is the render of all of them together
+    (windows may overlap: each holds every body that is not in ``base``)."""
     rgb, depth_m = base.rgb.copy(), base.depth_m.copy()
     out_ids = base.ids.copy() if with_ids else None
-    if window is None:
-        return rgb, depth_m, out_ids
-    u0, v0, u1, v1 = window
-    # strictly nearer than what is there (the background's buffer value is the clear value, < 1)
-    drawn = buffer < base.buffer[v0:v1, u0:u1]
-    rgb[v0:v1, u0:u1][drawn] = rgba[:, :, :3][drawn]
-    depth_m[v0:v1, u0:u1][drawn] = depth_from_buffer(buffer[drawn])
-    if out_ids is not None:
-        out_ids[v0:v1, u0:u1][drawn] = ids[drawn]
+    for (u0, v0, u1, v1), rgba, buffer, ids in parts:
+        # strictly nearer than what is there (the background's buffer value is the clear value, < 1)
+        drawn = buffer < base.buffer[v0:v1, u0:u1]
+        np.copyto(rgb[v0:v1, u0:u1], rgba[:, :, :3], where=drawn[:, :, None])
+        np.copyto(depth_m[v0:v1, u0:u1], depth_from_buffer(buffer), where=drawn)
+        if out_ids is not None:
+            np.copyto(out_ids[v0:v1, u0:u1], ids, where=drawn)
     return rgb, depth_m, out_ids
 
 
-def pixel_window(K: CameraIntrinsics, board_from_camera: np.ndarray, points: np.ndarray,
-                 pad: int = 2) -> tuple[int, int, int, int] | None:
-    """The pixel window (u0, v0, u1, v1), end exclusive, holding the projections of ``points`` (n, 3)
-    (board frame, m) plus ``pad`` pixels, clipped to the image; None when it misses the image; the whole
-    image when a point is not in front of the near plane (TinyRenderer does not clip there)."""
+def pixel_window(K: CameraIntrinsics, board_from_camera: np.ndarray, boxes: np.ndarray,
+                 pad: int = 2) -> Window | None:
+    """The pixel window (u0, v0, u1, v1), end exclusive, holding what ``boxes`` (m, 8, 3) corners in the
+    board frame (m) can cover, plus ``pad`` pixels: each box's projection is clipped to the image, then
+    their union is taken. None when no box reaches the image; the whole image when a corner is not in
+    front of the near plane (TinyRenderer does not clip there)."""
     T = np.asarray(board_from_camera, float)
-    cam = (np.asarray(points, float) - T[:3, 3]) @ T[:3, :3]
-    if len(cam) == 0:
+    cam = (np.asarray(boxes, float) - T[:3, 3]) @ T[:3, :3]
+    if cam.size == 0:
         return None
-    if np.any(cam[:, 2] <= NEAR_M):
+    if np.any(cam[..., 2] <= NEAR_M):
         return 0, 0, K.width, K.height
-    u = K.fx * cam[:, 0] / cam[:, 2] + K.cx
-    v = K.fy * cam[:, 1] / cam[:, 2] + K.cy
-    u0, u1 = max(int(np.floor(u.min())) - pad, 0), min(int(np.ceil(u.max())) + pad + 1, K.width)
-    v0, v1 = max(int(np.floor(v.min())) - pad, 0), min(int(np.ceil(v.max())) + pad + 1, K.height)
-    if u0 >= u1 or v0 >= v1:
+    u = K.fx * cam[..., 0] / cam[..., 2] + K.cx
+    v = K.fy * cam[..., 1] / cam[..., 2] + K.cy
+    u0 = np.maximum(np.floor(u.min(axis=-1)) - pad, 0)
+    u1 = np.minimum(np.ceil(u.max(axis=-1)) + pad + 1, K.width)
+    v0 = np.maximum(np.floor(v.min(axis=-1)) - pad, 0)
+    v1 = np.minimum(np.ceil(v.max(axis=-1)) + pad + 1, K.height)
+    seen = (u0 < u1) & (v0 < v1)
+    if not seen.any():
         return None
-    return u0, v0, u1, v1
+    return int(u0[seen].min()), int(v0[seen].min()), int(u1[seen].max()), int(v1[seen].max())
+
+
+def merge_windows(windows: list[Window], slack_px: int = 20_000) -> list[Window]:
+    """Fewer windows covering ``windows``: two are joined when their bounding window has at most
+    ``slack_px`` pixels more than the two (a render's fixed cost is ~33 ns a pixel of its image)."""
+    def area(w: Window) -> int:
+        return (w[2] - w[0]) * (w[3] - w[1])
+
+    out = list(windows)
+    joined = True
+    while joined and len(out) > 1:
+        joined = False
+        for i in range(len(out)):
+            for j in range(i + 1, len(out)):
+                a, b = out[i], out[j]
+                both = (min(a[0], b[0]), min(a[1], b[1]), max(a[2], b[2]), max(a[3], b[3]))
+                if area(both) <= area(a) + area(b) + slack_px:
+                    out[i] = both
+                    del out[j]
+                    joined = True
+                    break
+            if joined:
+                break
+    return out
 
 
 _CORNER_SIGNS = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
@@ -223,25 +261,33 @@ def visual_corners(client: int, body: int) -> dict[int, np.ndarray] | None:
 
 @functools.lru_cache(maxsize=8)
 def _rays(K: CameraIntrinsics) -> np.ndarray:
-    """(h*w, 3) camera-frame rays with Z = 1 for every pixel."""
+    """(3, h*w) camera-frame rays with Z = 1 for every pixel, one row per coordinate."""
     u, v = np.meshgrid(np.arange(K.width, dtype=np.float64), np.arange(K.height, dtype=np.float64))
-    rays = np.stack([(u - K.cx) / K.fx, (v - K.cy) / K.fy, np.ones_like(u)], axis=-1).reshape(-1, 3)
+    rays = np.stack([(u - K.cx) / K.fx, (v - K.cy) / K.fy, np.ones_like(u)]).reshape(3, -1)
     rays.setflags(write=False)
     return rays
 
 
 @functools.lru_cache(maxsize=8)
 def _board_rays(K: CameraIntrinsics, pose: bytes) -> np.ndarray:
-    """(h*w, 3) the rays of :func:`_rays` rotated into the board frame by a camera pose (4x4 as bytes)."""
+    """(3, h*w) the rays of :func:`_rays` rotated into the board frame by a camera pose (4x4 as bytes)."""
     R = np.frombuffer(pose, dtype=np.float64).reshape(4, 4)[:3, :3]
-    out = _rays(K) @ R.T
+    rays = _rays(K)
+    # element-wise, not ``R @ rays``: a large matmul wakes OpenBLAS's threads, which then spin on
+    out = np.stack([R[i, 0] * rays[0] + R[i, 1] * rays[1] + R[i, 2] * rays[2] for i in range(3)])
     out.setflags(write=False)
     return out
 
 
+_UNIT_COLOUR = np.arange(256) / 255.0  # uint8 -> [0, 1] by table look-up
+
+
 def frame_to_cloud(frame: RGBDFrame, stride: int = 1) -> np.ndarray:
     """(k, 6) float array: xyz in the board frame (m; the camera frame if ``board_from_camera`` is None)
-    and rgb in [0, 1], one row per pixel with a valid depth (every ``stride``-th row and column)."""
+    and rgb in [0, 1], one row per pixel with a valid depth (every ``stride``-th row and column).
+
+    Vectorised without per-pixel Python: the valid pixels' flat indices pick from cached per-pixel
+    rays (already rotated into the board frame), one contiguous coordinate at a time."""
     K = frame.intrinsics
     z = np.asarray(frame.depth_m)
     if z.shape != (K.height, K.width):
@@ -254,15 +300,23 @@ def frame_to_cloud(frame: RGBDFrame, stride: int = 1) -> np.ndarray:
     idx = np.flatnonzero(valid)
     zk = z.reshape(-1)[idx].astype(np.float64)
     T = frame.board_from_camera
-    out = np.empty((len(idx), 6))
     if T is None:
-        np.multiply(_rays(K)[idx], zk[:, None], out=out[:, :3])
+        rays, origin = _rays(K), np.zeros(3)
     else:
         T = np.ascontiguousarray(T, dtype=np.float64)
-        np.multiply(_board_rays(K, T.tobytes())[idx], zk[:, None], out=out[:, :3])
-        out[:, :3] += T[:3, 3]
-    np.multiply(frame.rgb.reshape(-1, 3)[idx], 1.0 / 255.0, out=out[:, 3:])
-    return out
+        rays, origin = _board_rays(K, T.tobytes()), T[:3, 3]
+    cols = np.empty((6, len(idx)))
+    for c in range(3):
+        np.take(rays[c], idx, out=cols[c])
+        cols[c] *= zk
+        cols[c] += origin[c]
+    rgb = np.asarray(frame.rgb).reshape(-1, 3)
+    for c in range(3):
+        if rgb.dtype == np.uint8:
+            np.take(_UNIT_COLOUR, rgb[idx, c], out=cols[3 + c])
+        else:
+            np.multiply(rgb[idx, c], 1.0 / 255.0, out=cols[3 + c])
+    return cols.T.copy()
 
 
 def to_open3d(cloud: np.ndarray):

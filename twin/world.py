@@ -359,39 +359,39 @@ class World:
                 pb.changeVisualShape(body, link, rgbaColor=rgba if visible else (*rgba[:3], 0.0),
                                      physicsClientId=self.client)
 
-    def _moving_points(self, rings: list[_Ring]) -> np.ndarray | None:
-        """(n, 3) board-frame corners of boxes around everything that moves (arms, ``rings``); None when
-        an arm's visuals have no known extent."""
+    def _moving_boxes(self, rings: list[_Ring]) -> list[np.ndarray] | None:
+        """Per arm and per ring of ``rings``: (m, 8, 3) board-frame corners of boxes around its visual
+        shapes; None when an arm's visuals have no known extent."""
         from ringseg.rotations import matrix_from_quat
 
-        pts = []
+        out = []
         for arm, r in self.robots.items():
             known = self._arm_corners[arm]
             if known is None:
                 return None
             links, corners = known
-            poses = [pb.getBasePositionAndOrientation(r.body, physicsClientId=self.client) if link < 0 else None
-                     for link in links]
             moving = [link for link in links if link >= 0]
             states = iter(pb.getLinkStates(r.body, moving, computeForwardKinematics=True,
                                            physicsClientId=self.client) if moving else [])
-            poses = [p if p is not None else next(states)[4:6] for p in poses]
+            poses = [pb.getBasePositionAndOrientation(r.body, physicsClientId=self.client) if link < 0
+                     else next(states)[4:6] for link in links]
             R = matrix_from_quat(np.array([q for _, q in poses]))
-            for (pos, _), Rk, ck in zip(poses, R, corners):
-                pts.append(ck @ Rk.T + pos)
+            out.append(np.concatenate([(ck @ Rk.T + pos).reshape(-1, 8, 3)
+                                       for (pos, _), Rk, ck in zip(poses, R, corners)]))
         for ring in rings:
             pos, q = pb.getBasePositionAndOrientation(ring.body, physicsClientId=self.client)
-            pts.append(self._ring_corners @ matrix_from_quat(np.array(q)).T + pos)
-        return np.concatenate(pts) if pts else np.zeros((0, 3))
+            out.append((self._ring_corners @ matrix_from_quat(np.array(q)).T + pos)[None])
+        return out
 
     def _render_layered(self, with_segmentation: bool):
         """rgb, depth (m), ids (None unless ``with_segmentation``): the board, pegs and resting rings come
         from a cached render (made again when a resting ring moved or the set of resting rings changed);
-        the arms and moving rings are rendered alone, in the pixel window they can cover, and depth-tested
-        against it (:func:`twin.camera.composite`). The result equals one whole render."""
+        the arms and moving rings are rendered alone, in the pixel windows they can cover, and depth-tested
+        against it (:func:`twin.camera.composite`). The result is one whole render's (docs/twin.md)."""
         from twin import camera
 
         s, c = self.scene, self.client
+        K, pose = s.camera, s.board_from_camera
         resting = [r for r in self.rings.values() if r.holder is None and r.status != "falling"]
         moving_rings = [r for r in self.rings.values() if r.holder is not None or r.status == "falling"]
         moving = [r.body for r in self.robots.values()] + [r.body for r in moving_rings]
@@ -400,22 +400,23 @@ class World:
         if self._static is None or self._static[0] != key:
             self._show(moving, False)
             try:
-                self._static = key, camera.render_layer(c, s.camera, s.board_from_camera)
+                self._static = key, camera.render_layer(c, K, pose)
             finally:
                 self._show(moving, True)
-        base = self._static[1]
-        points = self._moving_points(moving_rings)
-        window = (0, 0, s.camera.width, s.camera.height) if points is None else \
-            camera.pixel_window(s.camera, s.board_from_camera, points)
-        if window is None:
-            return camera.composite(base, None, with_ids=with_segmentation)
-        self._show(fixed, False)
-        try:
-            rgba, buf, ids = camera.render_buffers(c, s.camera, s.board_from_camera, window=window,
-                                                   segmentation=with_segmentation)
-        finally:
-            self._show(fixed, True)
-        return camera.composite(base, window, rgba, buf, ids, with_ids=with_segmentation)
+        boxes = self._moving_boxes(moving_rings)
+        if boxes is None:
+            windows = [(0, 0, K.width, K.height)]
+        else:
+            windows = camera.merge_windows([w for w in (camera.pixel_window(K, pose, b) for b in boxes) if w])
+        parts = []
+        if windows:
+            self._show(fixed, False)
+            try:
+                for win in windows:
+                    parts.append((win, *camera.render_buffers(c, K, pose, window=win, segmentation=with_segmentation)))
+            finally:
+                self._show(fixed, True)
+        return camera.composite(self._static[1], parts, with_ids=with_segmentation)
 
     def render(self, noise=None, seed: int | None = None, with_segmentation: bool = False):
         """Render the scene camera: an :class:`RGBDFrame` (``time`` = world time, ``board_from_camera``

@@ -45,8 +45,11 @@ PARALLELOGRAM_BAR_M = 0.10
 SHAFT_RADIUS_M = 0.0042  # an 8.4 mm instrument shaft
 #: Length of shaft drawn above the wrist (the real one is 0.4162 m). Drawn whole, the shaft of a retracted
 #: instrument reaches above the default camera, and PyBullet's TinyRenderer (no near-plane clipping)
-#: then rasterises it across the whole image, costing ~50 ms a frame; 0.20 m stays below the camera.
-SHAFT_DRAWN_M = 0.20
+#: then rasterises it across the whole image, costing ~50 ms a frame. At 0.17 m the top of a fully
+#: retracted shaft (insertion 0) is 0.32 m above the board, 30 mm below the camera (0.20 m touched it,
+#: which made every render of a parked arm a whole-image one); in the default scene the shaft beyond the
+#: RCM is outside the image anyway for insertions up to 0.19 m.
+SHAFT_DRAWN_M = 0.17
 #: The drawn shaft is this many cylinders end to end. TinyRenderer visits every pixel of each triangle's
 #: screen bounding box, and one cylinder's side triangles run the whole shaft length: across the image
 #: diagonally, two shafts cost 16 ms a frame; in 8 pieces 3 ms (benchmarks/bench_twin.py, docs/twin.md).
@@ -191,11 +194,11 @@ def psm_urdf(name: str = "psm") -> str:
     spine = _visual(f'<box size="0.03 0.03 {_f(spine_len)}"/>', Tspine, "arm")
     links = {"yaw_link": spine,
              "pitch_link": "",
-             # the instrument's carriage, on top of the drawn shaft (d of the roll joint from the insertion
-             # frame down to the shaft's top end): where the real one is (0.42 m up) it would be above the
-             # camera whenever the instrument is inserted, and a render would then need the whole image
-             "insertion_link": _visual('<box size="0.02 0.02 0.06"/>',
-                                       _trans(z=DH_CLASSIC_LND[3][2] - 0.004 - SHAFT_DRAWN_M - 0.03), "arm"),
+             # the instrument's carriage, over the top 30 mm of the drawn shaft: where the real one is
+             # (0.42 m up) or on top of the drawn shaft it is above the camera when the instrument is
+             # inserted or retracted, and a render then needs the whole image (twin.world, docs/twin.md)
+             "insertion_link": _visual('<box size="0.016 0.016 0.03"/>',
+                                       _trans(z=DH_CLASSIC_LND[3][2] - 0.004 - SHAFT_DRAWN_M + 0.015), "arm"),
              "roll_link": _bar_in_pieces(-SHAFT_DRAWN_M, SHAFT_RADIUS_M, -0.004, "shaft", SHAFT_PIECES),
              "wrist_pitch_link": _visual('<box size="0.006 0.006 0.008"/>', np.eye(4), "dark"),
              "wrist_yaw_link": _visual('<box size="0.005 0.005 0.004"/>', np.eye(4), "dark")}
