@@ -112,6 +112,19 @@ def classification_table(result: Mapping[str, Any], paper: str | None = "test-c"
     return "\n".join(lines) + "\n"
 
 
+def paper_classification_table(paper: str | None) -> str:
+    """The paper's own Pr, Rec, F1 per action for ``paper`` (ours and f1 only), for reading beside ours."""
+    ref = PAPER_CLASSIFICATION.get(paper or "")
+    if not ref:
+        return ""
+    lines = [f"{'Paper ' + paper + ' (%)':<20} {'Pr':>7} {'Rec':>7} {'F1':>7} | {'f1 Pr':>7} {'f1 Rec':>7} {'f1 F1':>7}"]
+    for c in _rows([k for k in ref["ours"] if k != "average"]):
+        o, b = ref["ours"][c], ref["f1_only"][c]
+        lines.append(f"{c:<20} {_fmt(o['precision'], 7)} {_fmt(o['recall'], 7)} {_fmt(o['f1'], 7)} | "
+                     f"{_fmt(b['precision'], 7)} {_fmt(b['recall'], 7)} {_fmt(b['f1'], 7)}")
+    return "\n".join(lines) + "\n"
+
+
 def segmental_table(result: Mapping[str, Any]) -> str:
     """Edit score, F1@{10,25,50}, boundary P/R and timing, one line each."""
     lines = []
@@ -132,7 +145,10 @@ def segmental_table(result: Mapping[str, Any]) -> str:
 
 def print_tables(result: Mapping[str, Any], paper: str | None = "test-c") -> str:
     """All tables as one text block."""
-    return "\n".join([matching_table(result, paper), classification_table(result, paper), segmental_table(result)])
+    parts = [matching_table(result, paper), classification_table(result, paper)]
+    if PAPER_CLASSIFICATION.get(paper or ""):
+        parts.append(paper_classification_table(paper))
+    return "\n".join(parts + [segmental_table(result)])
 
 
 def plot_results(result: Mapping[str, Any], path: str, paper: str | None = "test-c") -> str:

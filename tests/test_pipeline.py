@@ -184,6 +184,7 @@ def test_tables_print_ours_beside_the_papers_numbers_and_plot(tmp_path):
     assert "84.79" in text and "58.68" in text and "23.93" in text     # the paper's averages
     assert f"{PAPER_CLASSIFICATION['test-a']['ours']['grasp']['f1']:.2f}" in text
     assert "segments found / true: 10 / 12" in text and "edit score: 55.50" in text
+    assert "Paper test-a (%)" in text and "60.30" in text and "57.32" in text   # the paper's own Pr, Rec
     png = tmp_path / "fig.png"
     plot_results(result, str(png), "test-a")
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
