@@ -39,6 +39,10 @@ def run(args: argparse.Namespace) -> int:
         if inputs.kind == "jigsaws":
             n_classes = len(class_list([s.action for t in inputs.traces for s in (t.segments or ())]))
         params = params_from_args(args, n_classes)
+        unlabelled = [n for t, n in zip(inputs.traces, inputs.names) if not t.segments]
+        if len(unlabelled) == len(inputs.traces):
+            raise ParameterError(unlabelled[0], "evaluation needs true labels (a .labels.json beside each "
+                                 "recording, or the dataset's transcriptions); none were found")
         bar = iter(progress(range(len(inputs.traces)), "identify", total=len(inputs.traces)))
         ident = identify(inputs.traces, inputs.sources, params, inputs.names, on_trace=lambda i: next(bar, None))
     result = order_keys(evaluate(ident, args.tolerance))
