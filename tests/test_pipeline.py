@@ -198,3 +198,18 @@ def test_recorded_frames_need_cameras(tmp_path, dataset):
     with pytest.raises(InputFileError, match="camera topics"):
         fluent_source(traces[0], tmp_path / "run.bag", "recorded")
     assert fluent_source(traces[0], tmp_path / "run.bag", "none") is None
+
+
+def test_identify_a_real_dvrk_bag_without_labels(tmp_path, shared):
+    bag = shared("dvrk", "pitch_exp_traj_01_test_cropped.bag")
+    out = tmp_path / "result.json"
+    assert main(["identify", str(bag), "--mode", "unsupervised", "--out", str(out)]) == 0
+    res = json.loads(out.read_text())
+    segs = res["segments"]
+    assert len(segs) >= 5 and segs[0]["start"] == 0.0
+    assert all(a["end"] == b["start"] for a, b in zip(segs, segs[1:]))
+    assert {a for s in segs for a in s["arms"]} <= {"PSM2"}   # the only arm of the recording
+    assert all(s["action"].startswith("group") and s["fluents"] is None for s in segs)
+    # prototype mode needs the reference execution's labels: a clear error, nothing written
+    out2 = tmp_path / "r2.json"
+    assert main(["identify", str(bag), "--out", str(out2)]) == 2 and not out2.exists()
