@@ -70,7 +70,7 @@ def bench_test_c(seed: int) -> None:
 def bench_read_back(seed: int) -> None:
     """Every recording of test-a, test-b and test-c reads back as two arms with jaw and Cartesian poses."""
     from ringseg.io import read_recording
-    from twin.dataset import read_manifest
+    from ringseg.manifest import read_manifest
 
     with tempfile.TemporaryDirectory() as d:
         for kind in ("test-a", "test-b", "test-c"):

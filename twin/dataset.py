@@ -17,7 +17,6 @@ passes :func:`ringseg.io.write_recording`), so the twin does not depend on the r
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -133,26 +132,6 @@ def make_dataset(kind: str, seed: int, out: str | Path, writer: Writer, *, fmt: 
         entry["beta"] = it.beta
         entries.append(entry)
     return write_json(out / "manifest.json", {"kind": kind, "seed": int(seed), "recordings": entries})
-
-
-def read_manifest(path: str | Path) -> list[dict[str, object]]:
-    """The recordings listed by a dataset's ``manifest.json`` (paths made absolute)."""
-    path = Path(path)
-    try:
-        obj = json.loads(path.read_text(encoding="utf-8"))
-        recs = obj["recordings"]
-    except FileNotFoundError:
-        raise InputFileError(path, "no such manifest") from None
-    except (json.JSONDecodeError, KeyError, TypeError) as exc:
-        raise InputFileError(path, f'expected JSON with a "recordings" list ({exc})') from None
-    out = []
-    for r in recs:
-        r = dict(r)
-        for k in ("path", "labels", "scene"):
-            if k in r:
-                r[k] = str(path.parent / str(r[k]))
-        out.append(r)
-    return out
 
 
 def summarize(entries: Iterable[dict[str, object]]) -> str:

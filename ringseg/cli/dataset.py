@@ -21,7 +21,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ringseg.io import write_recording
-    from twin.dataset import make_dataset, read_manifest, summarize
+    from ringseg.manifest import read_manifest
+    from twin.dataset import make_dataset, summarize
 
     t0 = time.perf_counter()
     manifest = make_dataset(args.kind, args.seed, args.out, write_recording, fmt=args.format,

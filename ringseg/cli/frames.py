@@ -15,12 +15,12 @@ only when Algorithm 1 asks (spaced candidates and the trace's start).
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 from ringseg.errors import InputFileError, ParameterError, RingsegError
+from ringseg.manifest import read_manifest
 from ringseg.model import Trace
 
 FRAMES = ("recorded", "twin", "truth", "none")
@@ -52,28 +52,6 @@ def input_kind(path: Path) -> str:
     if path.exists():
         return "recordings"
     raise InputFileError(path, "not found")
-
-
-def read_manifest(folder: Path) -> list[dict]:
-    """The ``manifest.json`` recordings of a dataset folder, paths resolved against the folder."""
-    mpath = folder / "manifest.json"
-    try:
-        obj = json.loads(mpath.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InputFileError(mpath, f"not valid JSON ({exc})") from None
-    recs = obj.get("recordings") if isinstance(obj, dict) else None
-    if not isinstance(recs, list) or not recs:
-        raise InputFileError(mpath, 'expected {"recordings": [{"path", "labels", ...}, ...]} with at least one recording')
-    out = []
-    for i, r in enumerate(recs):
-        if not isinstance(r, dict) or not isinstance(r.get("path"), str):
-            raise InputFileError(f"{mpath}: recordings[{i}].path", "expected a path string")
-        rec = dict(r)
-        rec["path"] = folder / r["path"]
-        if isinstance(r.get("labels"), str):
-            rec["labels"] = folder / r["labels"]
-        out.append(rec)
-    return out
 
 
 def _read_recording(path: Path, labels=None) -> Trace:
