@@ -11,7 +11,6 @@ Format::
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Iterable
 from pathlib import Path
@@ -19,6 +18,7 @@ from typing import Any
 
 from ringseg.atomic import write_json
 from ringseg.errors import LabelsError
+from ringseg.jsonfile import read_json
 from ringseg.model import ACTIONS, ARM_NAMES, COLORS, Segment
 
 OBJECTS = ("ring", "peg", "center", None)
@@ -72,14 +72,7 @@ def parse_segments(obj: Any, where: str, actions: Iterable[str] = ACTIONS) -> tu
 
 def read_labels(path: str | Path) -> tuple[Segment, ...]:
     """Read and validate a labels file. Raises :class:`LabelsError` naming the file and field."""
-    path = Path(path)
-    try:
-        obj = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise LabelsError(path, "file not found") from None
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise LabelsError(path, f"not valid JSON ({exc})") from None
-    return parse_segments(obj, str(path))
+    return parse_segments(read_json(path, LabelsError, "labels file"), str(path))
 
 
 def write_labels(path: str | Path, segments: Iterable[Segment]) -> Path:

@@ -5,11 +5,11 @@ Paths inside it are relative to the folder; :func:`read_manifest` makes them abs
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
 from ringseg.errors import InputFileError
+from ringseg.jsonfile import read_json
 
 MANIFEST_NAME = "manifest.json"
 
@@ -21,12 +21,7 @@ def read_manifest(path: str | Path) -> list[dict[str, Any]]:
     """
     path = Path(path)
     mpath = path / MANIFEST_NAME if path.is_dir() else path
-    try:
-        obj = json.loads(mpath.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputFileError(mpath, "no such manifest") from None
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InputFileError(mpath, f"not valid JSON ({exc})") from None
+    obj = read_json(mpath, InputFileError, "manifest")
     recs = obj.get("recordings") if isinstance(obj, dict) else None
     if not isinstance(recs, list) or not recs:
         raise InputFileError(mpath, 'expected {"recordings": [{"path", "labels", ...}, ...]} with at least one recording')

@@ -16,7 +16,7 @@ The board frame has its origin at the centre of the plate's top surface, z up (d
 
 from __future__ import annotations
 
-import json
+
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -27,6 +27,7 @@ import numpy as np
 
 from ringseg.atomic import write_json
 from ringseg.errors import SceneError
+from ringseg.jsonfile import read_json
 from ringseg.model import COLORS, CameraIntrinsics
 
 FORMAT = "ringseg-scene/1"
@@ -233,16 +234,7 @@ def scene_from_dict(obj: Any, where: str = "<scene>") -> Scene:
 
 def load_scene(path: str | Path) -> Scene:
     """Read and validate a scene file; :class:`SceneError` names the file and key at fault."""
-    path = Path(path)
-    try:
-        obj = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise SceneError(path, "no such scene file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SceneError(path, f"cannot read the scene file ({exc})") from None
-    except json.JSONDecodeError as exc:
-        raise SceneError(path, f"expected JSON, got a syntax error at line {exc.lineno} column {exc.colno}") from None
-    return scene_from_dict(obj, str(path))
+    return scene_from_dict(read_json(path, SceneError, "scene file"), str(path))
 
 
 def write_scene(scene: Scene, path: str | Path) -> Path:

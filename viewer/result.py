@@ -8,13 +8,14 @@ execution's action and is given to every arm of the recording.
 
 from __future__ import annotations
 
-import json
+
 import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from ringseg.errors import InputFileError
+from ringseg.jsonfile import read_json
 from ringseg.model import Segment
 
 
@@ -98,11 +99,5 @@ def parse_result(obj: Any, where: str, recording: str | Path,
 def read_result(path: str | Path, recording: str | Path,
                 all_arms: Sequence[str] = ("PSM1", "PSM2"), notes: dict | None = None) -> tuple[Segment, ...]:
     """Identified segments of ``recording`` from the result file ``path`` (:class:`InputFileError` if bad)."""
-    path = Path(path)
-    try:
-        obj = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputFileError(path, "result file not found") from None
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InputFileError(path, f"not valid JSON ({exc})") from None
+    obj = read_json(path, InputFileError, "result file")
     return parse_result(obj, str(path), recording, all_arms, notes)
