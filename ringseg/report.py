@@ -207,8 +207,8 @@ body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;margin:2em a
 h1{font-size:1.6em} h2{border-bottom:1px solid #ccc;padding-bottom:.2em;margin-top:1.6em}
 table{border-collapse:collapse;margin:.5em 0} th,td{border:1px solid #ccc;padding:3px 8px;text-align:right}
 th{background:#f3f3f3} td:first-child,th:first-child{text-align:left}
-.cap{color:#555;font-size:.85em;margin-top:.2em;max-width:36em} h4{margin:.3em 0} .block{margin-bottom:1em} .row{display:flex;gap:2em;flex-wrap:wrap;align-items:flex-start}
-img{max-width:100%} .summary{background:#f6f8fa;padding:.8em 1em;border-radius:6px}
+.cap{color:#555;font-size:.85em;margin-top:.2em;max-width:36em} h4{margin:.3em 0} .block{margin-bottom:1em} .row{display:flex;flex-direction:row;gap:2em;flex-wrap:wrap;align-items:flex-start} .row>*{flex:0 0 auto}
+img{max-width:100%} img.confusion{width:420px} .summary{background:#f6f8fa;padding:.8em 1em;border-radius:6px}
 """
 
 
@@ -229,12 +229,13 @@ def render_report(inputs: ReportInputs) -> str:
     for mode, ev in inputs.evaluations.items():
         parts.append(f"<h2 id='tables-{html.escape(mode)}'>Identification, {html.escape(mode)} mode "
                      f"(frames: {html.escape(str(ev.get('frames', '?')))})</h2>")
-        parts.append("<div class='row'>" + matching_table(ev, inputs.dataset) + classification_table(ev, inputs.dataset)
-                     + segmental_table(ev) + "</div>")
+        confusion_img = ""
         if mode in inputs.confusion:
             t, p, c = inputs.confusion[mode]
-            parts.append(f"<img class='confusion' alt='confusion matrix, {html.escape(mode)}' "
-                         f"src='{confusion_figure(t, p, c, f'confusion matrix ({mode})')}'>")
+            confusion_img = (f"<img class='confusion' alt='confusion matrix, {html.escape(mode)}' "
+                             f"src='{confusion_figure(t, p, c, f'confusion matrix ({mode})')}'>")
+        parts.append("<div class='row'>" + matching_table(ev, inputs.dataset) + segmental_table(ev) + "</div>")
+        parts.append("<div class='row'>" + classification_table(ev, inputs.dataset) + confusion_img + "</div>")
     if inputs.executions:
         parts.append("<h2 id='executions'>Executions: kinematic signature and changepoints</h2>")
         for ex in inputs.executions:
