@@ -78,9 +78,7 @@ def bench_render(renders: int) -> camera.RGBDFrame:
     with World(scene) as w:
         w.set_arm("PSM1", np.array([0.2, 0.45, 0.14, 0.3, 0.2, 0.1]), 0.5)
         w.set_arm("PSM2", np.array([-0.1, 0.4, 0.13, -0.3, 0.0, 0.2]), 0.2)
-        w0, c0 = time.perf_counter(), time.process_time()
-        w.render()  # the first render also makes the cached layer of what does not move
-        first_wall, first_cpu = time.perf_counter() - w0, time.process_time() - c0
+        (first_wall, first_cpu), (second_wall, second_cpu) = [_timed(w.render, 1) for _ in range(2)]
         wall, cpu = _timed(w.render, renders)
         seg_wall, seg_cpu = _timed(lambda: w.render(with_segmentation=True), max(3, renders // 3))
         noisy_wall, noisy_cpu = _timed(lambda: w.render(noise=camera.DepthNoise(), seed=1), max(3, renders // 3))
@@ -102,7 +100,8 @@ def bench_render(renders: int) -> camera.RGBDFrame:
     print(f"render 640x480 RGB + depth (ER_TINY_RENDERER), both instruments over the board: median "
           f"{1000 * wall:.1f} ms wall ({1000 * cpu:.1f} ms CPU) [target <= 25 ms]; + ids {1000 * seg_wall:.1f} ms "
           f"({1000 * seg_cpu:.1f} CPU); + depth noise {1000 * noisy_wall:.1f} ms ({1000 * noisy_cpu:.1f} CPU); "
-          f"first render (makes the static layer) {1000 * first_wall:.1f} ms ({1000 * first_cpu:.1f} CPU); "
+          f"first render (whole) {1000 * first_wall:.1f} ms ({1000 * first_cpu:.1f} CPU), second (makes the static "
+          f"layer) {1000 * second_wall:.1f} ms ({1000 * second_cpu:.1f} CPU); "
           f"arms parked out of view {1000 * parked:.1f} ms ({1000 * parked_cpu:.1f} CPU); baselines: the same "
           f"frame as one whole render {1000 * whole_wall:.1f} ms ({1000 * whole_cpu:.1f} CPU, whole/layered = "
           f"{whole_cpu / cpu:.1f} CPU), empty world {1000 * base_wall:.1f} ms ({1000 * base_cpu:.1f} CPU); {_load()}")

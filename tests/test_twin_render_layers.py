@@ -19,8 +19,10 @@ IN_VIEW = {"PSM1": np.array([0.2, 0.45, 0.14, 0.3, 0.2, 0.1]), "PSM2": np.array(
 
 
 def _both(w: World):
-    """(layered, whole) renders with segmentation of the world as it is."""
+    """(layered, whole) renders with segmentation of the world as it is (the layered one after a first
+    render, which is whole when the resting rings changed)."""
     w.layered = True
+    w.render()
     layered = w.render(with_segmentation=True)
     w.layered = False
     whole = w.render(with_segmentation=True)
@@ -82,9 +84,12 @@ def test_random_poses_then_a_ring_held_and_dropped(world):
     _path(world, "PSM1", top, between, 0.1)
     assert _settle(world, "PSM1", between, "red") == "base"
     world.set_arm("PSM1", np.zeros(6), 1.0)  # out of the way: the whole ring is seen
+    first = world.render(with_segmentation=True)  # rings changed since the last render: one whole render
+    assert world._static is before
     layered, whole = _both(world)
     _assert_same(layered, whole)
-    assert world._static is not before
+    _assert_same(first, whole, max_pixels=0)
+    assert world._static is not before  # the rings stayed put: the layer was made again
     centre = world.ring_states()["red"][0][:3, 3]
     assert np.linalg.norm(_cloud_of(layered, "ring:red")[:, :2].mean(axis=0) - centre[:2]) < 0.002
 

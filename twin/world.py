@@ -352,6 +352,7 @@ class World:
         out = s.ring_radius + s.tube_radius
         self._ring_corners = camera.box_corners((out, out, s.tube_radius))
         self._static: tuple[tuple, camera.Layer] | None = None
+        self._last_key: tuple | None = None  # the resting rings' poses at the last layered render
 
     def _show(self, bodies: list[int], visible: bool) -> None:
         for body in bodies:
@@ -387,7 +388,9 @@ class World:
         """rgb, depth (m), ids (None unless ``with_segmentation``): the board, pegs and resting rings come
         from a cached render (made again when a resting ring moved or the set of resting rings changed);
         the arms and moving rings are rendered alone, in the pixel windows they can cover, and depth-tested
-        against it (:func:`twin.camera.composite`). The result is one whole render's (docs/twin.md)."""
+        against it (:func:`twin.camera.composite`). The result is one whole render's (docs/twin.md).
+        Where the resting rings differ from the last render's (the first render, rings set anew for each
+        frame) the frame is one whole render instead: the layer is made once they stay put."""
         from twin import camera
 
         s, c = self.scene, self.client
@@ -397,7 +400,10 @@ class World:
         moving = [r.body for r in self.robots.values()] + [r.body for r in moving_rings]
         fixed = [self.plate, *self.pegs.values(), *(r.body for r in resting)]
         key = tuple((r.body, *pb.getBasePositionAndOrientation(r.body, physicsClientId=c)) for r in resting)
+        stable, self._last_key = key == self._last_key, key
         if self._static is None or self._static[0] != key:
+            if not stable:  # changed since the last render (or the first one): a layer may not pay off
+                return camera.render_arrays(c, K, pose)
             self._show(moving, False)
             try:
                 self._static = key, camera.render_layer(c, K, pose)
