@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs ringseg and everything it needs on a fresh Debian/Ubuntu machine with Python 3.11.
+# Installs ringseg and everything it needs on a fresh Debian machine with Python 3.11 (inside a virtual
+# environment when the system Python is marked externally managed, as Debian's own is).
 #   bash install.sh            system libraries (libusb for open3d), then the project with its test extras
 #   bash install.sh --browser  also Debian's chromium + chromedriver (the viewer's browser tests)
 # Needs root (or sudo) for apt-get; skips apt-get when every package is already there.
@@ -29,4 +30,5 @@ if ((${#missing[@]})); then
 fi
 
 python3 -m pip install -q --root-user-action=ignore ".[test]"
-echo "install.sh: ringseg $(python3 -c 'import ringseg; print(ringseg.__version__)') installed"
+# Check what was installed, not the source tree: import from another folder, find the packaged URDF.
+(cd / && python3 -c 'import ringseg, twin.robot, pathlib; assert pathlib.Path(twin.robot.PSM_URDF).is_file(); print(f"install.sh: ringseg {ringseg.__version__} installed")')
