@@ -154,7 +154,7 @@ def run(args: argparse.Namespace) -> int:
                                        true_cps, list(s.changepoints), list(s.removed_by_fluents),
                                        hrefs.get(seg.name, "")))
     ev = evaluations["prototype"]
-    notes = ["Prototype mode (the authors' reading of k-NN): " + result_json(idents["prototype"], "twin")["labels_used"] + ".",
+    notes = [result_json(idents["prototype"], "twin")["labels_used"].capitalize() + " (the authors' reading of the paper's k-NN).",
              "Unsupervised mode uses no labels; its groups are named only for evaluation, by the best one-to-one "
              "matching to the true actions.",
              f"Seed {args.seed}; dataset in {out / 'test-c'}."]
