@@ -7,10 +7,11 @@ Steps, each with its parameter in :class:`SegmentationParams`:
 3. zero-phase Butterworth low-pass (``butter(order, cutoff_hz, output="sos")`` + ``sosfiltfilt``);
 4. second derivative by a Savitzky-Golay filter over ``savgol_window`` samples;
 5. per feature, peaks of |second derivative| (``find_peaks(height=alpha * max|d2|)``), the first and
-   last ``window // 2`` samples masked (the filter has no full window there);
-6. the union over the features, then Algorithm 1's loop: a candidate less than ``min_spacing_s``
-   after the previous *candidate* (or after the trace's start) is dropped, then a changepoint whose
-   fluent set equals the previous one's is dropped.
+   last ``window // 2`` samples masked (the filter has no full window there); each peak is placed
+   where its motion starts (speeding up) or stops (slowing down): ``placement="motion"``;
+6. the union over the features, then the spacing rule (no two changepoints closer than
+   ``min_spacing_s``; by default the strongest of a cluster of peaks is kept), then a changepoint
+   whose fluent set equals the previous one's is dropped.
 
 A fluent source is a plain callable ``fluents_at(t) -> frozenset | None`` (None: no frame there; the
 changepoint is then kept, since nothing says it repeats). It is called only at candidates that
@@ -35,6 +36,11 @@ from ringseg.rotations import continuous_quaternions
 
 FluentSource = Callable[[float], "frozenset[tuple] | None"]
 
+#: Where a changepoint is put relative to its peak of |second derivative| (see SegmentationParams).
+PLACEMENTS: tuple[str, ...] = ("peak", "onset", "motion")
+#: How the spacing rule chooses among candidates closer than min_spacing_s (see SegmentationParams).
+SPACINGS: tuple[str, ...] = ("kept", "candidate", "strongest")
+
 #: Quaternion column blocks of the 16-feature signature.
 QUAT_BLOCKS: tuple[slice, slice] = (slice(3, 7), slice(11, 15))
 
@@ -46,7 +52,7 @@ class SegmentationParams:
     Attributes:
         alpha: peak height as a fraction of each feature's max |second derivative| (paper: 0.20).
         cutoff_hz: low-pass cut-off (paper: 1.5 Hz).
-        filter_order: Butterworth order (paper silent; 4, run forward and backward).
+        filter_order: Butterworth order (paper silent; 2, run forward and backward: 4 overall).
         savgol_window: Savitzky-Golay window in samples (paper: 21).
         savgol_polyorder: its polynomial order (paper silent; 2 is the lowest giving a 2nd derivative,
             and for a symmetric window order 3 gives the same 2nd-derivative kernel).
@@ -55,14 +61,24 @@ class SegmentationParams:
             segment after them would be shorter than the shortest action); default = min_spacing_s.
         floor_fraction: extra floor on peak heights, as a fraction of the largest max |second
             derivative| over all active features (paper: none, 0.0).
-        spacing: ``"kept"`` (default): a candidate is compared with the last *kept* changepoint;
+        spacing: ``"strongest"`` (default, see below); ``"kept"``: a candidate is compared with the last *kept* changepoint;
             ``"candidate"``: with the previous candidate, kept or not, exactly as Algorithm 1's loop
-            is written (a chain of peaks less than 1 s apart then keeps only its first).
-        placement: ``"peak"`` (default, the paper): a changepoint is the sample of the peak's maximum;
+            is written (a chain of peaks less than 1 s apart then keeps only its first);
+            ``"strongest"``: candidates are taken strongest first (the sum over the features of
+            |d2| / max|d2| at the peak) and dropped when within ``min_spacing_s`` of one taken:
+            the same 1 s spacing, but a cluster of peaks keeps its strongest, not its earliest.
+        placement: ``"motion"`` (default, see below); ``"peak"`` (the paper's figure): a changepoint is the sample of the peak's maximum;
             ``"onset"``: the left point where |d2| crosses ``onset_height`` of the peak's height
             (``scipy.signal.peak_widths``), i.e. where the acceleration starts rather than where it
-            is largest (a smooth motion's |d2| is largest about a fifth of the way into it).
-        onset_height: see ``placement`` (fraction of the peak's prominence, 0 < h < 1).
+            is largest (a smooth motion's |d2| is largest about a fifth of the way into it);
+            ``"motion"``: a peak where the feature speeds up (d2 and the velocity have one sign) is
+            put at its left crossing of ``onset_height`` (where the motion starts), one where it
+            slows down at its right crossing (where the motion stops). A smooth move has two
+            |d2| peaks, speeding up about 21 % and slowing down about 79 % into it; ``"peak"`` and
+            ``"onset"`` put a changepoint inside every move longer than the spacing, ``"motion"``
+            puts both near the move's ends.
+        onset_height: see ``placement`` (fraction of the peak's prominence, 0 < h < 1; default 0.9,
+            nearly the peak's base).
         min_range_position_m, min_range_quaternion, min_range_jaw_rad: a feature whose low-passed
             range over the trace is below this is idle (sensor noise only) and gives no peaks
             (paper: none). Dividing a near-constant feature by its max |value| would otherwise blow
@@ -71,15 +87,15 @@ class SegmentationParams:
 
     alpha: float = 0.20
     cutoff_hz: float = 1.5
-    filter_order: int = 4
+    filter_order: int = 2
     savgol_window: int = 21
     savgol_polyorder: int = 2
     min_spacing_s: float = 1.0
     end_margin_s: float | None = None
     floor_fraction: float = 0.0
-    spacing: str = "kept"
-    placement: str = "peak"
-    onset_height: float = 0.5
+    spacing: str = "strongest"
+    placement: str = "motion"
+    onset_height: float = 0.9
     min_range_position_m: float = 0.002
     min_range_quaternion: float = 0.01
     min_range_jaw_rad: float = 0.02
@@ -101,12 +117,12 @@ class SegmentationParams:
             raise ParameterError("min_spacing_s", f"expected >= 0, got {self.min_spacing_s}")
         if not 0.0 <= self.floor_fraction < 1.0:
             raise ParameterError("floor_fraction", f"expected 0 <= f < 1, got {self.floor_fraction}")
-        if self.placement not in ("peak", "onset"):
-            raise ParameterError("placement", f"expected 'peak' or 'onset', got {self.placement!r}")
+        if self.placement not in PLACEMENTS:
+            raise ParameterError("placement", f"expected one of {', '.join(PLACEMENTS)}, got {self.placement!r}")
         if not 0.0 < self.onset_height < 1.0:
             raise ParameterError("onset_height", f"expected 0 < h < 1, got {self.onset_height}")
-        if self.spacing not in ("kept", "candidate"):
-            raise ParameterError("spacing", f"expected 'kept' or 'candidate', got {self.spacing!r}")
+        if self.spacing not in SPACINGS:
+            raise ParameterError("spacing", f"expected one of {', '.join(SPACINGS)}, got {self.spacing!r}")
         for name in ("min_range_position_m", "min_range_quaternion", "min_range_jaw_rad"):
             if getattr(self, name) < 0:
                 raise ParameterError(name, f"expected >= 0, got {getattr(self, name)}")
@@ -224,40 +240,82 @@ def _savgol_kernel(window: int, polyorder: int, dt: float) -> np.ndarray:
 
 
 def detect_candidates(d2: np.ndarray, params: SegmentationParams,
-                      active: np.ndarray | None = None) -> np.ndarray:
+                      active: np.ndarray | None = None, velocity: np.ndarray | None = None) -> np.ndarray:
     """Sample indices of peaks of |d2| above alpha * max|d2| of their feature, union over features.
 
     The first and last ``savgol_window // 2`` samples are masked; features with ``active`` False
-    (see :func:`active_features`) are skipped.
+    (see :func:`active_features`) are skipped. ``velocity`` (n, k), the first derivative, is
+    needed by ``placement="motion"`` (speeding up or slowing down).
     """
+    return candidate_peaks(d2, params, active, velocity)[0]
+
+
+def candidate_peaks(d2: np.ndarray, params: SegmentationParams, active: np.ndarray | None = None,
+                    velocity: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`detect_candidates` with each candidate's strength: ``(indices, strengths)``.
+
+    The strength of a peak is the sum over the active features of |d2| / max|d2| of the feature
+    at the peak's sample (how many features accelerate there, and how hard); a candidate sample
+    reached by several peaks keeps the largest. Used by ``spacing="strongest"``.
+    """
+    if params.placement == "motion" and (velocity is None or np.shape(velocity) != np.shape(d2)):
+        raise ParameterError("velocity", f"placement 'motion' needs a velocity of shape {np.shape(d2)}")
     n = d2.shape[0]
     edge = params.savgol_window // 2
     inner = np.abs(d2[edge:n - edge])
     if inner.size == 0:
-        return np.zeros(0, dtype=int)
+        return np.zeros(0, dtype=int), np.zeros(0)
     peak_max = inner.max(axis=0)
     if active is not None:
         peak_max = np.where(active, peak_max, 0.0)
+    on = peak_max > 0
+    total = (inner[:, on] / peak_max[on]).sum(axis=1)
     floor = params.floor_fraction * float(peak_max.max())
     found: list[np.ndarray] = []
-    for j in range(inner.shape[1]):
-        if peak_max[j] <= 0:
-            continue
+    strength: list[np.ndarray] = []
+    for j in np.flatnonzero(on):
         idx, _ = find_peaks(inner[:, j], height=max(params.alpha * peak_max[j], floor))
-        if params.placement == "onset" and len(idx):
-            left = peak_widths(inner[:, j], idx, rel_height=params.onset_height)[2]
-            idx = np.ceil(left).astype(int)
+        strength.append(total[idx])
+        if params.placement != "peak" and len(idx):
+            _, _, left, right = peak_widths(inner[:, j], idx, rel_height=params.onset_height)
+            if params.placement == "onset":
+                idx = np.ceil(left).astype(int)
+            else:
+                slowing = d2[idx + edge, j] * velocity[idx + edge, j] < 0
+                idx = np.where(slowing, np.floor(right), np.ceil(left)).astype(int)
         found.append(idx + edge)
-    return np.unique(np.concatenate(found)) if found else np.zeros(0, dtype=int)
+    if not found:
+        return np.zeros(0, dtype=int), np.zeros(0)
+    idx, st = np.concatenate(found), np.concatenate(strength)
+    order = np.lexsort((-st, idx))  # by index, strongest first within an index
+    idx, st = idx[order], st[order]
+    first = np.r_[True, idx[1:] != idx[:-1]]
+    return idx[first], st[first]
 
 
-def space_candidates(times: np.ndarray, start: float, end: float, params: SegmentationParams) -> np.ndarray:
-    """Algorithm 1's spacing rule: drop a candidate less than ``min_spacing_s`` after the previous
-    one (the last kept, or any candidate with ``spacing="candidate"``; the first is compared with
-    the trace's ``start``), and candidates within ``end_margin`` of ``end``. Seconds, sorted."""
+def space_candidates(times: np.ndarray, start: float, end: float, params: SegmentationParams,
+                     strengths: np.ndarray | None = None) -> np.ndarray:
+    """Algorithm 1's spacing rule: no two changepoints closer than ``min_spacing_s``, none closer
+    than that to the trace's ``start`` nor than ``end_margin`` to its ``end``. Seconds, sorted.
+
+    ``spacing="kept"``: in time order, a candidate less than ``min_spacing_s`` after the last kept
+    one is dropped; ``"candidate"``: after the previous candidate, kept or not (Algorithm 1 as
+    printed); ``"strongest"``: candidates are taken strongest first (``strengths``, see
+    :func:`candidate_peaks`) and dropped when within ``min_spacing_s`` of one already taken.
+    """
+    times = np.asarray(times, dtype=float)
+    if params.spacing == "strongest":
+        if strengths is None or len(strengths) != len(times):
+            raise ParameterError("strengths", f"spacing 'strongest' needs one strength per candidate ({len(times)})")
+        inside = (times - start >= params.min_spacing_s) & (end - times >= params.end_margin)
+        taken: list[float] = []
+        for i in np.argsort(-np.asarray(strengths, dtype=float), kind="stable"):
+            if inside[i] and all(abs(times[i] - t) >= params.min_spacing_s for t in taken):
+                taken.append(float(times[i]))
+        return np.sort(np.asarray(taken, dtype=float))
     kept = []
     old = start
-    for c in np.sort(np.asarray(times, dtype=float)):
+    for c in np.sort(times):
         ok = c - old >= params.min_spacing_s and end - c >= params.end_margin
         if ok:
             kept.append(c)
@@ -305,8 +363,10 @@ def segment_signature(signature: Signature, fluents_at: FluentSource | None = No
     filtered = preprocess(time, signature.values, params)
     d2 = second_derivative(time, filtered, params)
     active = active_features(filtered, signature.values, params)
-    cand = time[detect_candidates(d2, params, active)]
-    spaced = space_candidates(cand, float(time[0]), float(time[-1]), params)
+    velocity = np.gradient(filtered, time, axis=0) if params.placement == "motion" else None
+    idx, strength = candidate_peaks(d2, params, active, velocity)
+    cand = time[idx]
+    spaced = space_candidates(cand, float(time[0]), float(time[-1]), params, strength)
     prefetch = getattr(fluents_at, "prefetch", None)
     if callable(prefetch):  # a source that makes all its frames in one pass (the twin's replay)
         prefetch([float(time[0]), *map(float, spaced)])

@@ -29,25 +29,41 @@ def ramp(t: np.ndarray, t0: float, t1: float, a: float, b: float) -> np.ndarray:
     return a + (b - a) * np.clip((t - t0) / (t1 - t0), 0.0, 1.0)
 
 
+PAPER_PLACEMENT = SegmentationParams(placement="peak", spacing="kept", filter_order=4)
+
+
 def test_step_in_one_feature_gives_one_changepoint_at_the_step():
     t, v = still_signature()
     v[:, 0] += np.where(t >= 8.0, 0.03, 0.0)  # a 3 cm step of PSM1 x at 8 s
-    seg = segment_signature(Signature(t, v, ("PSM1", "PSM2")))
+    seg = segment_signature(Signature(t, v, ("PSM1", "PSM2")), params=PAPER_PLACEMENT)
     assert seg.active.tolist() == [True] + [False] * 15
     assert len(seg.changepoints) == 1
     # the low-passed step's |d2| peaks just before and just after 8 s; the 1 s rule keeps the first
     assert abs(seg.changepoints[0] - 8.0) < 0.3
     assert len(seg.candidates) == 2 and seg.candidates[0] < 8.0 < seg.candidates[1]
+    # default ("motion" placement): the speeding-up peak goes to where the smoothed step starts,
+    # the slowing-down one to where it stops; one survives the 1 s rule, where the feature is still
+    seg = segment_signature(Signature(t, v, ("PSM1", "PSM2")))
+    assert len(seg.candidates) == 2 and 7.5 < seg.candidates[0] < 7.8 and 8.2 < seg.candidates[1] < 8.5
+    assert len(seg.changepoints) == 1 and seg.changepoints[0] in seg.candidates
+    speed = np.abs(np.gradient(seg.filtered[:, 0], t))
+    assert speed[np.searchsorted(t, seg.changepoints[0])] < 0.1 * speed.max()
 
 
 def test_motion_start_and_stop_are_found_and_bounds_cover_the_trace():
     t, v = still_signature()
     v[:, 1] = ramp(t, 5.0, 9.0, -0.02, 0.04)   # PSM1 y moves from 5 s to 9 s
     v[:, 15] = np.where(t >= 13.0, 0.1, 0.6)   # PSM2 jaw closes at 13 s
-    seg = segment_signature(Signature(t, v, ("PSM1", "PSM2")))
+    seg = segment_signature(Signature(t, v, ("PSM1", "PSM2")), params=PAPER_PLACEMENT)
     cps = seg.changepoints
     assert len(cps) == 3
     assert np.allclose(cps, [5.0, 9.0, 12.85], atol=0.3)
+    # default: the move's start a little before 5 s, its stop a little after 9 s (where the
+    # low-passed ramp leaves and reaches its plateaus), the jaw's at an end of its smoothed step
+    seg = segment_signature(Signature(t, v, ("PSM1", "PSM2")))
+    cps = seg.changepoints
+    assert len(cps) == 3
+    assert 4.6 < cps[0] < 5.0 and 9.0 < cps[1] < 9.4 and (12.5 < cps[2] < 12.8 or 13.2 < cps[2] < 13.5)
     b = seg.bounds()
     assert b[0][0] == t[0] and b[-1][1] == t[-1] and len(b) == 4
     assert all(x[1] == y[0] for x, y in zip(b, b[1:]))
@@ -68,9 +84,9 @@ def test_alpha_is_a_height_relative_to_each_features_max():
     for centre, h in [(500, 1.0), (1000, 0.3), (1500, 0.1)]:
         d2[centre - 3:centre + 4, 0] = h * np.hanning(7)
     d2[:, 1] = 5.0 * d2[:, 0]  # scaled copy: same peaks relative to its own max
-    idx = detect_candidates(d2, SegmentationParams(alpha=0.2))
+    idx = detect_candidates(d2, SegmentationParams(alpha=0.2, placement="peak"))
     assert idx.tolist() == [500, 1000]
-    idx = detect_candidates(d2, SegmentationParams(alpha=0.05))
+    idx = detect_candidates(d2, SegmentationParams(alpha=0.05, placement="peak"))
     assert idx.tolist() == [500, 1000, 1500]
 
 
@@ -79,17 +95,38 @@ def test_edges_are_masked():
     d2 = np.zeros((len(t), 1))
     d2[5, 0] = 10.0       # inside the first 10 samples
     d2[250, 0] = 1.0
-    assert detect_candidates(d2, SegmentationParams()).tolist() == [250]
+    assert detect_candidates(d2, SegmentationParams(placement="peak")).tolist() == [250]
+    with pytest.raises(ParameterError, match="velocity"):
+        detect_candidates(d2, SegmentationParams(placement="motion"))
+
+
+def test_motion_placement_moves_each_peak_to_where_its_motion_starts_or_stops():
+    t = np.arange(0.0, 10.0, 0.01)
+    x = np.clip((t - 3.0) / 4.0, 0.0, 1.0)
+    x = x ** 3 * (10 - 15 * x + 6 * x ** 2)          # minimum-jerk move from 3 s to 7 s
+    vel = np.gradient(x, t)[:, None]
+    d2 = np.gradient(vel[:, 0], t)[:, None]
+    peak = detect_candidates(d2, SegmentationParams(placement="peak"))
+    assert np.allclose(t[peak], [3.0 + 0.21 * 4, 7.0 - 0.21 * 4], atol=0.03)  # |d2| peaks 21 % in
+    moved = detect_candidates(d2, SegmentationParams(placement="motion", onset_height=0.9), velocity=vel)
+    assert t[moved[0]] < 3.4 and t[moved[1]] > 6.6                            # near the move's ends
+    onset = detect_candidates(d2, SegmentationParams(placement="onset", onset_height=0.9))
+    assert t[onset[0]] == t[moved[0]] and 5.0 < t[onset[1]] < 5.3  # onset: the second mid-move
 
 
 def test_spacing_rules():
-    p = SegmentationParams(min_spacing_s=1.0)
+    p = SegmentationParams(min_spacing_s=1.0, spacing="kept")
     cand = [0.5, 2.0, 2.6, 3.2, 5.0, 9.5]
     # kept: compare with the last kept; the first with the start; the last is within 1 s of the end
     assert space_candidates(cand, 0.0, 10.0, p).tolist() == [2.0, 3.2, 5.0]
     literal = SegmentationParams(min_spacing_s=1.0, spacing="candidate")
     # Algorithm 1 as written: 2.6 and 3.2 are each < 1 s after the previous candidate
     assert space_candidates(cand, 0.0, 10.0, literal).tolist() == [2.0, 5.0]
+    strongest = SegmentationParams(min_spacing_s=1.0, spacing="strongest")
+    # strongest first: 2.6 (3.0) takes out 2.0 and 3.2; 5.0 is kept; 0.5 and 9.5 are outside
+    assert space_candidates(cand, 0.0, 10.0, strongest, [9.0, 1.0, 3.0, 2.0, 0.5, 9.0]).tolist() == [2.6, 5.0]
+    with pytest.raises(ParameterError, match="strengths"):
+        space_candidates(cand, 0.0, 10.0, strongest)
 
 
 def test_fluent_filter_drops_repeats_and_keeps_unknown_frames():
