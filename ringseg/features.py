@@ -42,7 +42,7 @@ class FeatureParams:
             its range over the trace (paper silent; 0.05).
         f3_min_position_m, f3_min_quaternion, f3_min_jaw_rad: an arm *moves* (for f1's arm
             invariance) when one of its f3 changes also reaches this in the feature's own units
-            (paper silent): 5 mm, 0.02, 0.1 rad. Without it an arm that only drifts (sensor or Test
+            (paper silent): 10 mm, 0.04, 0.2 rad (twice Test B's largest drift). Without it an arm that only drifts (sensor or Test
             B noise: 1-3 mm, 0.02 in quaternion components) "moves" and the arm invariance is lost.
             The f3 Booleans themselves keep the relative test (needs ``raw``, the signature in its units).
         f2_slots: ``"acting"`` (default) or ``"count"`` (the paper's sentence read literally, see the
@@ -55,9 +55,9 @@ class FeatureParams:
     degree: int = 5
     f3_tolerance: float = 0.05
     f2_slots: str = "acting"
-    f3_min_position_m: float = 0.005
-    f3_min_quaternion: float = 0.02
-    f3_min_jaw_rad: float = 0.1
+    f3_min_position_m: float = 0.010
+    f3_min_quaternion: float = 0.04
+    f3_min_jaw_rad: float = 0.2
 
     def check(self) -> None:
         if not 0 <= self.degree <= 10:
