@@ -19,8 +19,18 @@ def add_identification_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--cutoff-hz", type=float, default=1.5, help="low-pass cut-off in Hz (default 1.5)")
     p.add_argument("--window", type=int, default=21, help="Savitzky-Golay window in samples (default 21)")
     p.add_argument("--min-spacing", type=float, default=1.0, help="minimum changepoint spacing in s (default 1)")
-    p.add_argument("--spacing", choices=("kept", "candidate"), default="kept",
-                   help="compare a candidate with the last kept changepoint or with the previous candidate")
+    from ringseg.segmentation import PLACEMENTS, SPACINGS, SegmentationParams
+
+    d = SegmentationParams()
+    p.add_argument("--spacing", choices=SPACINGS, default=d.spacing,
+                   help="which candidate of a cluster closer than the spacing is kept: the strongest, the first "
+                        "after the last kept, or Algorithm 1 as printed (after the previous candidate) "
+                        f"(default {d.spacing})")
+    p.add_argument("--placement", choices=PLACEMENTS, default=d.placement,
+                   help="changepoint at the |d2| peak, its onset, or where the motion starts/stops "
+                        f"(default {d.placement})")
+    p.add_argument("--onset-height", type=float, default=d.onset_height,
+                   help=f"crossing height for --placement onset/motion, fraction of the peak (default {d.onset_height})")
     p.add_argument("--split", default=None,
                    help="short/long handling: auto, seed, extent, otsu (durations), none, or a duration in s "
                         "(default: auto; none with --frames none); see docs/identification.md")
@@ -50,7 +60,8 @@ def params_from_args(args: argparse.Namespace, n_classes: int | None = None, has
         except ValueError:
             raise ParameterError("--split", f"expected auto, seed, extent, otsu, none or seconds, got {args.split!r}") from None
     seg = SegmentationParams(alpha=args.alpha, cutoff_hz=args.cutoff_hz, savgol_window=args.window,
-                             min_spacing_s=args.min_spacing, spacing=args.spacing)
+                             min_spacing_s=args.min_spacing, spacing=args.spacing, placement=args.placement,
+                             onset_height=args.onset_height)
     kw = {}
     if n_classes is not None:  # a vocabulary other than ring transfer's six actions
         kw = {"n_clusters_long": n_classes, "n_clusters_short": 0}
