@@ -22,6 +22,7 @@ them all in one pass).
 
 from __future__ import annotations
 
+from bisect import bisect_left
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from functools import lru_cache
@@ -308,11 +309,14 @@ def space_candidates(times: np.ndarray, start: float, end: float, params: Segmen
         if strengths is None or len(strengths) != len(times):
             raise ParameterError("strengths", f"spacing 'strongest' needs one strength per candidate ({len(times)})")
         inside = (times - start >= params.min_spacing_s) & (end - times >= params.end_margin)
-        taken: list[float] = []
+        taken: list[float] = []  # sorted
         for i in np.argsort(-np.asarray(strengths, dtype=float), kind="stable"):
-            if inside[i] and all(abs(times[i] - t) >= params.min_spacing_s for t in taken):
-                taken.append(float(times[i]))
-        return np.sort(np.asarray(taken, dtype=float))
+            c = float(times[i])
+            k = bisect_left(taken, c)
+            if inside[i] and (k == 0 or c - taken[k - 1] >= params.min_spacing_s) \
+                    and (k == len(taken) or taken[k] - c >= params.min_spacing_s):
+                taken.insert(k, c)
+        return np.asarray(taken, dtype=float)
     kept = []
     old = start
     for c in np.sort(times):
