@@ -23,6 +23,26 @@ def continuous_quaternions(q: np.ndarray) -> np.ndarray:
     return q * sign[:, None]
 
 
+def canonical_quaternions(q: np.ndarray) -> np.ndarray:
+    """Signs made continuous, then the whole trace's sign fixed: (n, 4) -> (n, 4).
+
+    Continuity alone leaves the trace's overall sign to whatever its first sample had, and a
+    matrix -> quaternion conversion picks that sign from the largest component, which noise can
+    swap when two components are close (|x| ~ |y| ~ 0.7 for a tool pointing down): the same motion
+    then gives features of opposite sign in two recordings. The trace is flipped so that its mean
+    quaternion has w > 0 (ties broken by x, then y, then z), the usual canonical form applied to the
+    trace as a whole. A trace whose mean rotation is 180 degrees from the identity stays ambiguous.
+    """
+    q = continuous_quaternions(q)
+    if not len(q):
+        return q
+    mean = q.mean(axis=0)[[3, 0, 1, 2]]
+    nonzero = np.flatnonzero(np.abs(mean) > 1e-12)
+    if len(nonzero) and mean[nonzero[0]] < 0:
+        q = -q
+    return q
+
+
 def quat_from_matrix(R: np.ndarray) -> np.ndarray:
     """(..., 3, 3) rotation matrices -> (..., 4) quaternions (x, y, z, w)."""
     R = np.asarray(R, dtype=float)

@@ -2,7 +2,8 @@
 
 Steps, each with its parameter in :class:`SegmentationParams`:
 
-1. quaternion signs made continuous (q and -q are one rotation; a flip is a fake step);
+1. quaternion signs made continuous (q and -q are one rotation; a flip is a fake step), and the
+   trace's overall sign fixed (mean quaternion w > 0) so recordings of one motion agree;
 2. each of the 16 features divided by its maximum absolute value over the trace;
 3. zero-phase Butterworth low-pass (``butter(order, cutoff_hz, output="sos")`` + ``sosfiltfilt``);
 4. second derivative by a Savitzky-Golay filter over ``savgol_window`` samples;
@@ -33,7 +34,7 @@ from scipy.signal import butter, find_peaks, peak_widths, savgol_coeffs, sosfilt
 
 from ringseg.errors import ParameterError
 from ringseg.model import Signature
-from ringseg.rotations import continuous_quaternions
+from ringseg.rotations import canonical_quaternions
 
 FluentSource = Callable[[float], "frozenset[tuple] | None"]
 
@@ -188,7 +189,7 @@ def preprocess(time: np.ndarray, values: np.ndarray, params: SegmentationParams)
         raise ParameterError("signature", f"expected ({n}, k) values, got {values.shape}")
     for block in QUAT_BLOCKS:
         if values.shape[1] >= block.stop and np.isfinite(values[:, block]).all():
-            values[:, block] = continuous_quaternions(values[:, block])
+            values[:, block] = canonical_quaternions(values[:, block])
     values[:, ~np.isfinite(values).all(axis=0)] = 0.0
     scale = np.abs(values).max(axis=0) if n else np.ones(values.shape[1])
     scale[scale == 0] = 1.0
