@@ -1,4 +1,4 @@
-"""Test B noise: S(f) = beta / f^7.5 above the corner, power above 1.5 Hz below 5 % of beta; seeded."""
+"""Test B noise: S(f) ~ beta / f^7.5 on the trace's frequency grid, power above 1.5 Hz below 5 % of beta; seeded."""
 
 from __future__ import annotations
 
@@ -10,23 +10,31 @@ from ringseg.errors import ParameterError
 from twin.dataset import BETAS, noisy_copy
 from twin.execute import execute
 from twin.kinematics import fk
-from twin.noise import CORNER_HZ, LAMBDA, colored_noise, spectrum
+from twin.noise import LAMBDA, VARIANCE_PER_BETA, bin_variances, colored_noise, spectrum
 from twin.scenarios import make_scenario
 
 
 @pytest.mark.parametrize("beta", BETAS)
 def test_noise_power_above_the_hand_frequency_is_below_five_percent_of_beta(beta):
-    x = colored_noise(30000, 100.0, beta, np.random.default_rng(int(beta * 100)), channels=3)
+    x = colored_noise(6000, 100.0, beta, np.random.default_rng(int(beta * 100)), channels=64)
     f, P = welch(x, fs=100.0, nperseg=2048, axis=0)
     P = P.mean(axis=1)
     df = f[1] - f[0]
     assert P[f > 1.5].sum() * df < 0.05 * beta
-    band = (f > 1.1) & (f < 2.5)  # the paper's S(f) = beta / f^lambda there
-    ratio = P[band] / (beta / f[band] ** LAMBDA)
-    assert 0.6 < np.median(ratio) < 1.4
-    total = x.var(axis=0).mean()
-    expect = beta * CORNER_HZ ** (1 - LAMBDA) * (np.pi / LAMBDA) / np.sin(np.pi / LAMBDA)
-    assert 0.7 * expect < total < 1.3 * expect
+    total = x.var(axis=0).mean()  # the variance is VARIANCE_PER_BETA * beta: 1 mm std at beta ~ 0.01
+    assert 0.7 * VARIANCE_PER_BETA * beta < total < 1.3 * VARIANCE_PER_BETA * beta
+
+
+def test_noise_has_the_papers_slope_down_to_the_traces_lowest_frequency():
+    n, rate = 6000, 100.0  # a 60 s trace: bins at k / 60 Hz
+    x = colored_noise(n, rate, 0.05, np.random.default_rng(3), channels=4000)
+    power = (np.abs(np.fft.rfft(x, axis=0)) ** 2).mean(axis=1)
+    k = np.arange(1, 6)
+    slope = np.polyfit(np.log(k), np.log(power[k]), 1)[0]
+    assert -8.0 < slope < -7.0  # S(f) ~ f^-7.5 from 1/T on: no flat band below a corner
+    assert power[1] > 0.9 * power[1:].sum()  # a slow drift: almost all the power in the lowest bin
+    f, var = bin_variances(n, rate, 0.05)
+    assert var[0] == 0.0 and np.allclose(var[2:6] / var[1], (f[2:6] / f[1]) ** -LAMBDA)
 
 
 def test_noise_is_seeded():

@@ -2,21 +2,29 @@
 
 The paper's power spectrum is S(f) = beta / f^lambda with lambda = 7.5, "so that frequencies above the
 fundamental frequency 1.5 Hz of the human hand have power below 0.05 beta" (indeed S(1.5 Hz) = 0.048
-beta). S diverges at f -> 0, so a finite noise needs a low-frequency end; the paper does not give
-one. We use the smooth low-pass form
+beta), and "beta is related to the noise variance".
 
-    S(f) = beta / (f_c^lambda + f^lambda),     f_c = 0.5 Hz,
+A recording of duration T holds the frequencies k / T, k = 1, 2, ... (no DC term), so the paper's
+S(f) needs no other low-frequency end: we draw the noise on exactly that grid with S proportional to
+f^-lambda (the shape of the paper's spectrum at every frequency of the trace). Most of the power is
+then in the lowest bins (bin 2 has 2^-7.5 = 0.6 % of bin 1's): a slow drift over the whole trace, as
+a different operator's path would be. Taken literally in any physical unit, beta / f^7.5 integrated
+from 1/T has variance beta T^6.5 / 6.5 (5e11 beta for a 63 s trace), so the amplitude must be set by
+a normalisation: the variance is ``VARIANCE_PER_BETA * beta`` (unit^2), per channel.
 
-which equals the paper's S(f) above the corner (within 0.4 % from 1.1 Hz on, always below it) and is
-flat below it (slow, drifting deviations rather than a constant offset). Its variance is
-beta * f_c^(1 - lambda) * (pi / lambda) / sin(pi / lambda), about 93 beta.
+Units (the paper gives none): unit = 1 mm for positions, 1 degree for orientation (a rotation vector)
+and 1 degree for the jaw angle; VARIANCE_PER_BETA = 92.6 (the variance of our first form, below), so
+beta = 0.01 gives deviations of about 1 mm / 1 degree (standard deviation), beta = 0.09 about
+2.9 mm / 2.9 degrees.
 
-Units (the paper gives none): ``S`` is one-sided, in unit^2 / Hz with unit = 1 mm for positions,
-1 degree for orientation (a rotation vector) and 1 degree for the jaw angle. So beta = 0.01 gives
-deviations of about 1 mm / 1 degree (standard deviation), beta = 0.09 about 2.9 mm / 2.9 degrees.
+Earlier form (until this change): S(f) = beta / (f_c^lambda + f^lambda), f_c = 0.5 Hz, flat below the
+corner. That misread the paper's S below 1.1 Hz: at 0.5 Hz it had 0.5 of the lowest bin's power,
+where the paper's S has (0.5 T)^-7.5 = 6e-12 of it (T = 63 s), and put the noise exactly in the band
+the segmentation looks at (below its 1.5 Hz low-pass): the noise's second derivative exceeded
+Algorithm 1's peak threshold in 8 of the 16 features at beta = 0.01 (by 1.1-5.3 times), 13 at 0.09.
 
-Noise is drawn in the frequency domain (Gaussian Fourier coefficients of variance S(f) * fs * n / 2,
-no DC term), seeded, independently per channel.
+Noise is drawn in the frequency domain (Gaussian Fourier coefficients), seeded, independently per
+channel.
 """
 
 from __future__ import annotations
@@ -27,15 +35,16 @@ from scipy.spatial.transform import Rotation
 from ringseg.errors import ParameterError
 
 LAMBDA = 7.5
-CORNER_HZ = 0.5
+#: Variance per unit of beta (unit^2): the earlier corner form's beta * 0.5^(1 - 7.5) * (pi/7.5) / sin(pi/7.5).
+VARIANCE_PER_BETA = 92.6
 POSITION_UNIT_M = 1e-3
 ANGLE_UNIT_RAD = float(np.deg2rad(1.0))
 
 
-def spectrum(f: np.ndarray, beta: float, lam: float = LAMBDA, corner_hz: float = CORNER_HZ) -> np.ndarray:
-    """One-sided power spectral density S(f) = beta / (f_c^lam + f^lam) (unit^2 / Hz)."""
+def spectrum(f: np.ndarray, beta: float, lam: float = LAMBDA) -> np.ndarray:
+    """The paper's S(f) = beta / f^lam (f > 0; unnormalised, unit^2 / Hz)."""
     f = np.abs(np.asarray(f, dtype=float))
-    return beta / (corner_hz ** lam + f ** lam)
+    return beta / f ** lam
 
 
 def _check(beta: float, n: int, rate_hz: float) -> None:
@@ -45,13 +54,25 @@ def _check(beta: float, n: int, rate_hz: float) -> None:
         raise ParameterError("noise", f"expected at least 2 samples at a positive rate, got n={n}, rate={rate_hz}")
 
 
-def colored_noise(n: int, rate_hz: float, beta: float, rng: np.random.Generator, channels: int = 1,
-                  lam: float = LAMBDA, corner_hz: float = CORNER_HZ) -> np.ndarray:
-    """(n, channels) Gaussian noise whose one-sided PSD is :func:`spectrum` (unit^2 / Hz)."""
+def bin_variances(n: int, rate_hz: float, beta: float, lam: float = LAMBDA) -> tuple[np.ndarray, np.ndarray]:
+    """The rfft grid (Hz) of an n-sample trace and each bin's expected |coefficient|^2: shape
+    f^-lam (no DC term), scaled so the noise's expected variance is VARIANCE_PER_BETA * beta."""
     _check(beta, n, rate_hz)
     f = np.fft.rfftfreq(n, d=1.0 / rate_hz)
-    var = spectrum(f, beta, lam, corner_hz) * rate_hz * n / 2.0
-    var[0] = 0.0
+    var = np.zeros_like(f)
+    var[1:] = spectrum(f[1:], 1.0, lam)
+    weight = np.full_like(f, 2.0)
+    if n % 2 == 0:
+        weight[-1] = 1.0  # the Nyquist bin is real and counted once
+    expected = float(np.sum(weight * var)) / n ** 2
+    return f, var * (VARIANCE_PER_BETA * beta / expected)
+
+
+def colored_noise(n: int, rate_hz: float, beta: float, rng: np.random.Generator, channels: int = 1,
+                  lam: float = LAMBDA) -> np.ndarray:
+    """(n, channels) Gaussian noise with PSD proportional to f^-lam on the trace's grid, variance
+    VARIANCE_PER_BETA * beta (unit^2)."""
+    f, var = bin_variances(n, rate_hz, beta, lam)
     coef = (rng.standard_normal((len(f), channels)) + 1j * rng.standard_normal((len(f), channels)))
     coef *= np.sqrt(var / 2.0)[:, None]
     if n % 2 == 0:  # the Nyquist bin is real
