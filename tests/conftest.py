@@ -21,3 +21,17 @@ def shared_path(*parts: str) -> Path:
 @pytest.fixture
 def shared():
     return shared_path
+
+
+def write_ros1_bag(path: Path, topics: dict) -> Path:
+    """A ROS 1 bag written by rosbags' own writer from {topic: (msgtype, [(log ns, msg), ...])}."""
+    from rosbags.rosbag1 import Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    ts = get_typestore(Stores.ROS1_NOETIC)
+    with Writer(path) as w:
+        for topic, (mt, msgs) in topics.items():
+            c = w.add_connection(topic, mt, typestore=ts)
+            for ns, m in msgs:
+                w.write(c, ns, ts.serialize_ros1(m, mt))
+    return path

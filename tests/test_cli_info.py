@@ -8,7 +8,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from rosbags.rosbag1 import Writer
 from rosbags.typesys import Stores, get_typestore
 
 from ringseg.cli import main
@@ -16,7 +15,7 @@ from ringseg.cli.info import example_trace
 from ringseg.io import write_recording
 from ringseg.io.messages import joint_state, pose_stamped, stamp_msg
 from ringseg.model import JOINT_NAMES
-from tests.conftest import shared_path
+from tests.conftest import shared_path, write_ros1_bag
 
 TS = get_typestore(Stores.ROS1_NOETIC)
 E = 1_600_000_000 * 10**9
@@ -42,16 +41,6 @@ def bad(capsys, *argv, where, what):
     assert len(lines) == 1 and lines[0].startswith(f"error: {where}"), err
     assert what in lines[0], lines[0]
     return lines[0]
-
-
-def bag(path, topics):
-    """A ROS 1 bag from {topic: (msgtype, [(stamp_ns, msg), ...])}."""
-    with Writer(path) as w:
-        for topic, (mt, msgs) in topics.items():
-            c = w.add_connection(topic, mt, typestore=TS)
-            for ns, m in msgs:
-                w.write(c, ns, TS.serialize_ros1(m, mt))
-    return path
 
 
 def js(ns, q, names=JOINT_NAMES):
@@ -142,7 +131,7 @@ def test_truncated_mcap(tmp_path, capsys):
 
 def test_bag_without_psm_topic_lists_the_topics(tmp_path, capsys):
     s = TS.types["std_msgs/msg/String"](data="hello")
-    p = bag(tmp_path / "chat.bag", {"/chatter": ("std_msgs/msg/String", [(E, s)]),
+    p = write_ros1_bag(tmp_path / "chat.bag", {"/chatter": ("std_msgs/msg/String", [(E, s)]),
                                     "/rosout_agg": ("std_msgs/msg/String", [(E, s)])})
     line = bad(capsys, p, where=p, what="no PSM topic found")
     assert "/chatter, /rosout_agg" in line
@@ -150,7 +139,7 @@ def test_bag_without_psm_topic_lists_the_topics(tmp_path, capsys):
 
 def test_topic_of_the_wrong_type(tmp_path, capsys):
     s = TS.types["std_msgs/msg/String"](data="not joints")
-    p = bag(tmp_path / "wrong.bag", {"/PSM1/measured_js": ("std_msgs/msg/String", [(E, s), (E + 10, s)])})
+    p = write_ros1_bag(tmp_path / "wrong.bag", {"/PSM1/measured_js": ("std_msgs/msg/String", [(E, s), (E + 10, s)])})
     bad(capsys, p, where="/PSM1/measured_js", what="expected sensor_msgs/msg/JointState, got std_msgs/msg/String")
 
 
@@ -158,7 +147,7 @@ def test_nonfinite_values_refused_unless_asked(tmp_path, capsys):
     q = np.tile(np.linspace(0.1, 0.6, 6), (50, 1))
     q[20, 2] = np.nan
     q[30, 0] = np.inf
-    p = bag(tmp_path / "nan.bag", arm_topics(q=q))
+    p = write_ros1_bag(tmp_path / "nan.bag", arm_topics(q=q))
     bad(capsys, p, where="/PSM1/measured_js", what="2 messages with NaN or infinite values, first at t = 0.200 s")
     code, out, _ = run(capsys, p, "--drop-nonfinite", "--json")
     d = json.loads(out)
@@ -167,7 +156,7 @@ def test_nonfinite_values_refused_unless_asked(tmp_path, capsys):
 
 
 def test_stamps_that_never_increase(tmp_path, capsys):
-    p = bag(tmp_path / "zero.bag", arm_topics(stamps=np.zeros(50, np.int64)))
+    p = write_ros1_bag(tmp_path / "zero.bag", arm_topics(stamps=np.zeros(50, np.int64)))
     bad(capsys, p, where="/PSM1/measured_js", what="header stamps never increase")
 
 
@@ -175,7 +164,7 @@ def test_out_of_order_and_duplicate_stamps_are_fixed_and_said(tmp_path, capsys):
     stamps = E + np.arange(50) * 10_000_000
     stamps[[10, 11]] = stamps[[11, 10]]
     stamps[30] = stamps[29]
-    p = bag(tmp_path / "order.bag", arm_topics(stamps=stamps))
+    p = write_ros1_bag(tmp_path / "order.bag", arm_topics(stamps=stamps))
     code, out, _ = run(capsys, p, "--json")
     d = json.loads(out)
     assert code == 0 and d["samples"] == 49
@@ -186,7 +175,7 @@ def test_out_of_order_and_duplicate_stamps_are_fixed_and_said(tmp_path, capsys):
 def test_gaps_are_reported(tmp_path, capsys):
     stamps = E + np.arange(50) * 10_000_000
     stamps[25:] += 500_000_000
-    p = bag(tmp_path / "gap.bag", arm_topics(stamps=stamps))
+    p = write_ros1_bag(tmp_path / "gap.bag", arm_topics(stamps=stamps))
     code, out, _ = run(capsys, p, "--json")
     gaps = json.loads(out)["gaps"]
     assert {(g["topic"], g["start_s"], g["length_s"]) for g in gaps} == {
@@ -196,7 +185,7 @@ def test_gaps_are_reported(tmp_path, capsys):
 def test_empty_topic(tmp_path, capsys):
     topics = arm_topics()
     topics["/PSM1/jaw/measured_js"] = ("sensor_msgs/msg/JointState", [])
-    p = bag(tmp_path / "empty.bag", topics)
+    p = write_ros1_bag(tmp_path / "empty.bag", topics)
     bad(capsys, p, where="/PSM1/jaw/measured_js", what="no messages (empty topic)")
 
 
@@ -209,7 +198,7 @@ def test_labels_with_a_bad_field(tmp_path, capsys):
 
 
 def test_bad_topic_map_and_mapped_topic(tmp_path, capsys):
-    p = bag(tmp_path / "odd.bag", {"/robot/js": arm_topics()["/PSM1/measured_js"]})
+    p = write_ros1_bag(tmp_path / "odd.bag", {"/robot/js": arm_topics()["/PSM1/measured_js"]})
     bad(capsys, p, "--topic", "PSM1/joint=/robot/js", where="--topic PSM1/joint", what="roles: joints, jaw")
     bad(capsys, p, "--topic", "PSM1/joints=/robot/nope", where="/robot/nope", what="absent")
     code, out, _ = run(capsys, p, "--topic", "PSM1/joints=/robot/js", "--json")

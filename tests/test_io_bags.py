@@ -10,7 +10,7 @@ from ringseg.io import read_recording, rgbd_frame_at, write_recording
 from ringseg.io.codec import layout_for
 from ringseg.io.messages import joint_state, pose_stamped, stamp_msg
 from ringseg.model import JOINT_NAMES_LEGACY
-from tests.conftest import shared_path
+from tests.conftest import shared_path, write_ros1_bag
 
 REAL_BAG = ("dvrk", "pitch_exp_traj_01_test_cropped.bag")
 
@@ -199,20 +199,6 @@ def test_vectorised_ros1_writer_equals_rosbags_writer(tmp_path, example):
     np.testing.assert_array_equal(back.arms["PSM1"].joints, trace.arms["PSM1"].joints)
 
 
-def _ros1_bag(path, topics):
-    """A ROS 1 bag written by rosbags from {topic: (msgtype, [(log ns, msg), ...])}."""
-    from rosbags.rosbag1 import Writer
-    from rosbags.typesys import Stores, get_typestore
-
-    ts = get_typestore(Stores.ROS1_NOETIC)
-    with Writer(path) as w:
-        for topic, (mt, msgs) in topics.items():
-            c = w.add_connection(topic, mt, typestore=ts)
-            for ns, m in msgs:
-                w.write(c, ns, ts.serialize_ros1(m, mt))
-    return path
-
-
 def test_dvrk_1x_topics_transform_stamped_and_jaw_in_the_joint_state(tmp_path):
     import dataclasses
 
@@ -233,7 +219,7 @@ def test_dvrk_1x_topics_transform_stamped_and_jaw_in_the_joint_state(tmp_path):
         tf.append((e + i * 5_000_000 + 300_000, T["geometry_msgs/msg/TransformStamped"](
             header=dataclasses.replace(m.header, frame_id=frame, stamp=stamp_msg(ts, e + i * 5_000_000 + 300_000)),
             child_frame_id="tool", transform=tr_)))
-    p = _ros1_bag(tmp_path / "old.bag", {"/dvrk/PSM1/state_joint_current": ("sensor_msgs/msg/JointState", js),
+    p = write_ros1_bag(tmp_path / "old.bag", {"/dvrk/PSM1/state_joint_current": ("sensor_msgs/msg/JointState", js),
                                          "/dvrk/PSM1/position_cartesian_current": ("geometry_msgs/msg/TransformStamped", tf)})
     tr = read_recording(p)
     a = tr.arms["PSM1"]
