@@ -67,3 +67,17 @@ def tip_from_pivot(T: np.ndarray) -> np.ndarray:
     off = np.eye(4)
     off[2, 3] = TIP_OFFSET_M
     return T @ off
+
+
+def drawn_joints(q: np.ndarray, jaw: np.ndarray | float | None, clamp: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """The joint values the twin draws: ``q`` (..., 6) clamped to JOINT_LIMITS when ``clamp``, and the
+    half jaw angle (...) each jaw link turns by (rad): the total opening clamped to [0, max], a missing
+    (None) or non-finite jaw drawn closed."""
+    q = np.asarray(q, dtype=float)
+    qc = np.clip(q, JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1]) if clamp else q
+    if jaw is None:
+        theta = np.zeros(q.shape[:-1])
+    else:
+        j = np.asarray(jaw, dtype=float)
+        theta = np.clip(np.where(np.isfinite(j), j, 0.0), 0.0, JAW_LIMITS[1])
+    return qc, theta / 2

@@ -12,7 +12,7 @@ import pybullet as pb
 
 from ringseg.errors import InputFileError, ParameterError
 from ringseg.model import JOINT_NAMES
-from twin.kinematics import JAW_LIMITS, JOINT_LIMITS
+from twin.kinematics import JOINT_LIMITS, drawn_joints
 
 PSM_URDF = Path(__file__).resolve().parents[1] / "urdf" / "psm.urdf"
 
@@ -107,10 +107,9 @@ def joint_targets(robot: LoadedRobot, q: np.ndarray, jaw: float | None,
                   clamp: bool = False) -> tuple[list[int], list[list[float]]]:
     """Joint indices and values for ``q`` (clamped to the limits if ``clamp``) and jaw angle ``jaw``
     (always clamped to [0, max]; None or NaN draws it closed), mimics included."""
-    qc = np.clip(q, JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1]) if clamp else q
+    qc, half_jaw = drawn_joints(q, jaw, clamp)
     values = dict(zip(JOINT_NAMES, qc.tolist()))
-    theta = 0.0 if jaw is None or not np.isfinite(jaw) else float(np.clip(jaw, 0.0, JAW_LIMITS[1]))
-    values[JAW_JOINTS[0]] = theta / 2
+    values[JAW_JOINTS[0]] = float(half_jaw)
     for joint, source, mult in robot.mimics:
         values[joint] = mult * values[source]
     idx = [robot.joints[n] for n in values]
@@ -135,8 +134,7 @@ def joint_table(robot: LoadedRobot, Q: np.ndarray, jaws: np.ndarray | None,
     Q = np.asarray(Q, dtype=float)
     cols = {n: Q[:, j] for j, n in enumerate(JOINT_NAMES)}
     if not dh_only:
-        theta = np.zeros(len(Q)) if jaws is None else np.clip(np.nan_to_num(jaws, nan=0.0), 0.0, JAW_LIMITS[1])
-        cols[JAW_JOINTS[0]] = theta / 2
+        cols[JAW_JOINTS[0]] = drawn_joints(Q, jaws, clamp=False)[1]
         for joint, source, mult in robot.mimics:
             cols[joint] = mult * cols[source]
     return [robot.joints[n] for n in cols], np.column_stack(list(cols.values()))

@@ -49,18 +49,17 @@ def arm_joint_track(actuated: tuple[str, ...], joints: np.ndarray, jaw: np.ndarr
     The first jaw joint turns by half the opening; mimic joints are posed by the page.
     """
     from ringseg.model import JOINT_NAMES
-    from twin.kinematics import JAW_LIMITS, JOINT_LIMITS
+    from twin.kinematics import drawn_joints
     from twin.robot import JAW_JOINTS
 
-    q = np.clip(np.asarray(joints, dtype=float), JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1])
+    q, half_jaw = drawn_joints(joints, jaw)
     n = len(q)
-    theta = np.zeros(n) if jaw is None else np.clip(np.nan_to_num(np.asarray(jaw, float), nan=0.0), 0.0, JAW_LIMITS[1])
     cols = []
     for name in actuated:
         if name in JOINT_NAMES:
             cols.append(q[:, JOINT_NAMES.index(name)])
         elif name == JAW_JOINTS[0]:
-            cols.append(theta / 2)
+            cols.append(half_jaw)
         else:
             raise InputFileError("urdf/psm.urdf", f"actuated joint {name!r} is neither a PSM joint nor {JAW_JOINTS[0]}")
     return np.column_stack(cols) if cols else np.zeros((n, 0))
