@@ -70,4 +70,3 @@ def test_unreachable_targets_fail_loudly():
         ik(bent)
     with pytest.raises(UnreachableError, match="finite"):
         ik(np.full((4, 4), np.nan))
-
