@@ -19,6 +19,7 @@ Unreachable targets (outside the joint limits, or behind the RCM) raise :class:`
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from ringseg.errors import RingsegError
 from ringseg.model import JOINT_NAMES
@@ -34,26 +35,16 @@ class UnreachableError(RingsegError):
     """A Cartesian target the PSM cannot reach: outside a joint limit or not in front of the RCM."""
 
 
-def _rx(t: np.ndarray) -> np.ndarray:
-    c, s = np.cos(t), np.sin(t)
-    R = np.zeros(np.shape(t) + (3, 3))
-    R[..., 0, 0] = 1.0
-    R[..., 1, 1], R[..., 1, 2], R[..., 2, 1], R[..., 2, 2] = c, -s, s, c
-    return R
-
-
-def _rz(t: np.ndarray) -> np.ndarray:
-    c, s = np.cos(t), np.sin(t)
-    R = np.zeros(np.shape(t) + (3, 3))
-    R[..., 2, 2] = 1.0
-    R[..., 0, 0], R[..., 0, 1], R[..., 1, 0], R[..., 1, 1] = c, -s, s, c
-    return R
+def _rot(axis: str, t: np.ndarray) -> np.ndarray:
+    """Elementary rotations about ``axis`` by angles ``t`` (rad): shape ``t.shape + (3, 3)``."""
+    t = np.asarray(t, dtype=float)
+    return Rotation.from_euler(axis, t.reshape(-1, 1)).as_matrix().reshape(t.shape + (3, 3))
 
 
 def _wrist_rotation(q4: np.ndarray, q5: np.ndarray, q6: np.ndarray) -> np.ndarray:
     """R36 of the DH chain (roll, wrist pitch, wrist yaw), (n, 3, 3)."""
-    rx = _rx(np.full(np.shape(q4), -np.pi / 2))
-    return _rz(q4) @ rx @ _rz(q5 - np.pi / 2) @ rx @ _rz(q6 - np.pi / 2)
+    rx = _rot("x", np.full(np.shape(q4), -np.pi / 2))
+    return _rot("z", q4) @ rx @ _rot("z", q5 - np.pi / 2) @ rx @ _rot("z", q6 - np.pi / 2)
 
 
 def ik(T: np.ndarray, q_ref: np.ndarray | None = None, where: str = "PSM", tol: float = 1e-7) -> np.ndarray:
