@@ -76,6 +76,21 @@ def _kinds(features: str, short: np.ndarray) -> tuple[str, str]:
     raise ParameterError("features", f"expected 'f1f2f3' or 'f1', got {features!r}")
 
 
+#: How :class:`PrototypeClassifier` makes distances to different seeds comparable.
+CALIBRATIONS: tuple[str, ...] = ("zscore", "none")
+
+
+def _calibrated(D: np.ndarray, how: str) -> np.ndarray:
+    """(N, S) distances of N segments to S seeds, each column standardised (``"zscore"``) or as is."""
+    if how == "none" or len(D) < 2:
+        return D
+    ok = np.isfinite(D)  # inf: a seed of the other kind (segment split), left out and kept inf
+    count = np.maximum(ok.sum(axis=0), 1)
+    mean = np.where(ok, D, 0.0).sum(axis=0) / count
+    sd = np.sqrt(np.where(ok, (D - mean) ** 2, 0.0).sum(axis=0) / count)
+    return (D - mean) / np.where(sd > 0, sd, 1.0)
+
+
 def _rankings(labels: np.ndarray, dist: np.ndarray, k: int | None, prune: bool) -> dict:
     out: dict = {}
     for c in dict.fromkeys(labels.tolist()):
@@ -101,12 +116,20 @@ class PrototypeClassifier:
             short classes' seeds on [f2, f3], a long one with the long classes' seeds on the mixed
             distance; ``"seed"``: every segment is compared with every seed, on [f2, f3] for the
             seeds of short classes and on the mixed distance for the others (no segment split).
+        calibration: how distances to different seeds are made comparable before the nearest is
+            taken: ``"zscore"`` (default): each seed's distances to all N segments are standardised
+            (minus their mean, over their standard deviation), so a segment joins the seed it is most
+            unusually close to; this matters when seeds are compared on different distances (the
+            [f2, f3] distance of a short seed is never larger than the mixed distance of a long one)
+            and when one seed is close to everything. ``"none"``: raw distances. ``distance_`` is the
+            raw distance to the chosen seed.
     """
 
     def __init__(self, k: int | None = None, features: str = "f1f2f3",
                  short_classes: Sequence[str] = tuple(sorted(SHORT_ACTIONS)), prune_below_mean: bool = False,
-                 split_by: str = "segment"):
+                 split_by: str = "segment", calibration: str = "zscore"):
         self.split_by = split_by
+        self.calibration = calibration
         self.k = k
         self.features = features
         self.short_classes = short_classes
@@ -117,6 +140,8 @@ class PrototypeClassifier:
         n = len(distances.euclidean)
         if not seeds:
             raise ParameterError("seeds", "prototype mode needs at least one seed segment")
+        if self.calibration not in CALIBRATIONS:
+            raise ParameterError("calibration", f"expected one of {', '.join(CALIBRATIONS)}, got {self.calibration!r}")
         bad = [c for c, i in seeds.items() if not 0 <= i < n]
         if bad:
             raise ParameterError("seeds", f"seed index out of range for {', '.join(map(str, bad))}")
@@ -135,9 +160,11 @@ class PrototypeClassifier:
             allowed = is_short_class[None, :] == short[:, None]
             allowed |= ~allowed.any(axis=1, keepdims=True)  # no seed of the segment's kind: all seeds
             D = np.where(allowed, D, np.inf)
-        j = np.argmin(D, axis=1)
+        j = np.argmin(_calibrated(D, self.calibration), axis=1)
+        j[seed_idx] = np.arange(len(classes))  # a seed is labelled: it keeps its own class
         labels = np.array([classes[x] for x in j], dtype=object)
         dist = D[np.arange(n), j]
+        dist[seed_idx] = 0.0
         self.classes_ = classes
         self.prototypes_ = dict(seeds)
         self.labels_ = labels

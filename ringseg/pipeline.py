@@ -30,7 +30,8 @@ MODES = ("prototype", "unsupervised")
 
 #: What prototype mode says about its use of labels (in result.json and evaluate's output).
 PROTOTYPE_NOTE = ("prototype mode uses labels for one seed segment per action: the first occurrence "
-                  "of each action in the reference execution; no other label is used")
+                  "of each action in the reference execution (its first occurrence in the dataset when "
+                  "the reference's segments have none); no other label is used")
 UNSUPERVISED_NOTE = "unsupervised mode uses no labels; groups are named by the best one-to-one matching to the true actions"
 
 
@@ -193,7 +194,8 @@ def classify(features: SegmentFeatures, distances: Distances, short: np.ndarray,
              kind: str, truth: Sequence[str | None], execution: Sequence[int], classes: Sequence[str]) -> Classification:
     """One classification (``kind``: ``"f1f2f3"`` ours or ``"f1"`` baseline) in ``params.mode``.
 
-    ``truth`` is read only for the reference execution's seeds (prototype mode) and, in
+    ``truth`` is read only for the seeds (prototype mode: each action's first occurrence in the
+    reference execution, or in the dataset when the reference's segments have none) and, in
     unsupervised mode, to name the groups (where it is None the group keeps ``group<id>``).
     """
     if params.mode == "prototype":
@@ -202,8 +204,8 @@ def classify(features: SegmentFeatures, distances: Distances, short: np.ndarray,
             raise ParameterError("reference", f"prototype mode needs labels for the reference execution "
                                  f"#{params.reference} (a .labels.json beside it); none were found "
                                  "(use --mode unsupervised for recordings without any labels)")
-        seeds = reference_seeds([r if r is not None else "" for r in ref], execution, params.reference,
-                                [c for c in classes if c in ref])
+        seeds = reference_seeds([lab if lab is not None else "" for lab in truth], execution, params.reference,
+                                [c for c in classes if c])
         clf = PrototypeClassifier(k=params.k, features=kind,
                                   short_classes=[c for c in classes if c in SHORT_ACTIONS],
                                   split_by="seed" if params.split in ("seed", "auto") else "segment")

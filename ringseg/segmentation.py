@@ -41,7 +41,7 @@ FluentSource = Callable[[float], "frozenset[tuple] | None"]
 #: Where a changepoint is put relative to its peak of |second derivative| (see SegmentationParams).
 PLACEMENTS: tuple[str, ...] = ("peak", "onset", "motion")
 #: How the spacing rule chooses among candidates closer than min_spacing_s (see SegmentationParams).
-SPACINGS: tuple[str, ...] = ("kept", "candidate", "strongest")
+SPACINGS: tuple[str, ...] = ("kept", "candidate", "strongest", "optimal")
 
 #: Quaternion column blocks of the 16-feature signature.
 QUAT_BLOCKS: tuple[slice, slice] = (slice(3, 7), slice(11, 15))
@@ -63,12 +63,16 @@ class SegmentationParams:
             segment after them would be shorter than the shortest action); default = min_spacing_s.
         floor_fraction: extra floor on peak heights, as a fraction of the largest max |second
             derivative| over all active features (paper: none, 0.0).
-        spacing: ``"strongest"`` (default, see below); ``"kept"``: a candidate is compared with the last *kept* changepoint;
+        spacing: ``"optimal"`` (default, see below); ``"kept"``: a candidate is compared with the last *kept* changepoint;
             ``"candidate"``: with the previous candidate, kept or not, exactly as Algorithm 1's loop
             is written (a chain of peaks less than 1 s apart then keeps only its first);
             ``"strongest"``: candidates are taken strongest first (the sum over the features of
             |d2| / max|d2| at the peak) and dropped when within ``min_spacing_s`` of one taken:
-            the same 1 s spacing, but a cluster of peaks keeps its strongest, not its earliest.
+            the same 1 s spacing, but a cluster of peaks keeps its strongest, not its earliest;
+            ``"optimal"``: of all sets of candidates at least ``min_spacing_s`` apart, the one with
+            the largest total strength (weighted interval scheduling, solved exactly by dynamic
+            programming): where strongest-first lets one peak between two others 0.6 s away on
+            either side take out both, the optimal set keeps the two when together they are stronger.
         placement: ``"motion"`` (default, see below); ``"peak"`` (the paper's figure): a changepoint is the sample of the peak's maximum;
             ``"onset"``: the left point where |d2| crosses ``onset_height`` of the peak's height
             (``scipy.signal.peak_widths``), i.e. where the acceleration starts rather than where it
@@ -95,7 +99,7 @@ class SegmentationParams:
     min_spacing_s: float = 1.0
     end_margin_s: float | None = None
     floor_fraction: float = 0.0
-    spacing: str = "strongest"
+    spacing: str = "optimal"
     placement: str = "motion"
     onset_height: float = 0.9
     min_range_position_m: float = 0.002
@@ -258,7 +262,7 @@ def candidate_peaks(d2: np.ndarray, params: SegmentationParams, active: np.ndarr
 
     The strength of a peak is the sum over the active features of |d2| / max|d2| of the feature
     at the peak's sample (how many features accelerate there, and how hard); a candidate sample
-    reached by several peaks keeps the largest. Used by ``spacing="strongest"``.
+    reached by several peaks keeps the largest. Used by ``spacing="strongest"`` and ``"optimal"``.
     """
     if params.placement == "motion" and (velocity is None or np.shape(velocity) != np.shape(d2)):
         raise ParameterError("velocity", f"placement 'motion' needs a velocity of shape {np.shape(d2)}")
@@ -303,13 +307,16 @@ def space_candidates(times: np.ndarray, start: float, end: float, params: Segmen
     ``spacing="kept"``: in time order, a candidate less than ``min_spacing_s`` after the last kept
     one is dropped; ``"candidate"``: after the previous candidate, kept or not (Algorithm 1 as
     printed); ``"strongest"``: candidates are taken strongest first (``strengths``, see
-    :func:`candidate_peaks`) and dropped when within ``min_spacing_s`` of one already taken.
+    :func:`candidate_peaks`) and dropped when within ``min_spacing_s`` of one already taken;
+    ``"optimal"``: the subset at least ``min_spacing_s`` apart with the largest total strength.
     """
     times = np.asarray(times, dtype=float)
-    if params.spacing == "strongest":
+    if params.spacing in ("strongest", "optimal"):
         if strengths is None or len(strengths) != len(times):
-            raise ParameterError("strengths", f"spacing 'strongest' needs one strength per candidate ({len(times)})")
+            raise ParameterError("strengths", f"spacing {params.spacing!r} needs one strength per candidate ({len(times)})")
         inside = (times - start >= params.min_spacing_s) & (end - times >= params.end_margin)
+        if params.spacing == "optimal":
+            return _heaviest_spaced(times[inside], np.asarray(strengths, dtype=float)[inside], params.min_spacing_s)
         taken: list[float] = []  # sorted
         for i in np.argsort(-np.asarray(strengths, dtype=float), kind="stable"):
             c = float(times[i])
@@ -327,6 +334,30 @@ def space_candidates(times: np.ndarray, start: float, end: float, params: Segmen
         if ok or params.spacing == "candidate":
             old = c
     return np.asarray(kept, dtype=float)
+
+
+def _heaviest_spaced(times: np.ndarray, weights: np.ndarray, spacing: float) -> np.ndarray:
+    """The subset of ``times`` (s) with pairwise gaps >= ``spacing`` and the largest sum of
+    ``weights``: best[i] = max(best[i - 1], w_i + best[last compatible]), O(n log n). Sorted."""
+    order = np.argsort(times, kind="stable")
+    t, w = times[order], weights[order]
+    n = len(t)
+    compatible = np.searchsorted(t, t - spacing, side="right")  # candidates 0..c-1 end >= spacing before i
+    best = np.zeros(n + 1)
+    take = np.zeros(n, dtype=bool)
+    for i in range(n):
+        with_i = w[i] + best[compatible[i]]
+        take[i] = with_i > best[i]
+        best[i + 1] = with_i if take[i] else best[i]
+    kept: list[float] = []
+    i = n - 1
+    while i >= 0:
+        if take[i]:
+            kept.append(float(t[i]))
+            i = compatible[i] - 1
+        else:
+            i -= 1
+    return np.asarray(kept[::-1], dtype=float)
 
 
 def filter_by_fluents(times: np.ndarray, fluents_at: FluentSource | None,

@@ -42,9 +42,33 @@ def test_prototype_nearest_seed_short_on_booleans_only():
                                     "grasp", "grasp", "release", "release"]
     assert clf.distance_[0] == 0.0 and clf.distance_[5] == 0.0
     assert clf.ranking_["move_ring"].tolist() == [0, 1]
-    # the f1-only baseline cannot tell the short segments apart: the tie goes to the first seed
+    # the f1-only baseline cannot tell the short segments apart: a tie goes to the first seed, but
+    # a seed is labelled and keeps its own class
     base = PrototypeClassifier(features="f1").fit(d, short, seeds)
-    assert base.labels_[4:].tolist() == ["grasp"] * 4
+    assert base.labels_[4:].tolist() == ["grasp", "grasp", "release", "grasp"]
+
+
+def test_zscore_makes_seeds_on_different_distances_comparable():
+    # short seeds are compared on [f2, f3], long ones on the mixed distance: on another scale of
+    # the short seeds' distance, z-scored labels stay, raw ones move between long and short classes
+    class Stretched(Distances):
+        def boolean(self) -> np.ndarray:
+            return 3.0 * super().boolean()
+
+    rng = np.random.default_rng(3)
+    pts, bools = rng.normal(size=(40, 3)), rng.random((40, 6)) < 0.5
+    d = _distances(pts, bools)
+    d3 = Stretched(d.euclidean, d.hamming, d.e_max, d.h_max)
+    seeds = {"move_ring": 0, "move_peg": 1, "grasp": 2, "release": 3}
+    short = np.zeros(40, bool)
+    labels = {(cal, k): PrototypeClassifier(split_by="seed", calibration=cal).fit(dist, short, seeds).labels_.tolist()
+              for cal in ("zscore", "none") for k, dist in (("1x", d), ("3x", d3))}
+    assert labels["zscore", "1x"] == labels["zscore", "3x"]
+    assert labels["none", "1x"] != labels["none", "3x"]
+    for cal in ("zscore", "none"):  # seeds keep their class either way
+        assert [labels[cal, "1x"][i] for i in seeds.values()] == list(seeds)
+    with pytest.raises(ParameterError):
+        PrototypeClassifier(calibration="rank").fit(d, short, seeds)
 
 
 def test_prototype_k_caps_the_retrieved_list():
@@ -96,6 +120,7 @@ def test_prototype_split_by_seed_compares_each_seed_on_its_own_distance():
     clf = PrototypeClassifier(split_by="seed").fit(d, np.zeros(4, bool), seeds)
     assert clf.labels_.tolist() == ["move_ring", "grasp", "grasp", "move_ring"]
     assert clf.distance_[2] == 0.0
-    # with a segment split, all four are "long" and only the long seed is available to them
+    # with a segment split, all four are "long" and only the long seed is available to them (but
+    # the short seed, labelled, keeps its own class)
     seg = PrototypeClassifier(split_by="segment").fit(d, np.zeros(4, bool), seeds)
-    assert seg.labels_.tolist() == ["move_ring", "move_ring", "move_ring", "move_ring"]
+    assert seg.labels_.tolist() == ["move_ring", "grasp", "move_ring", "move_ring"]

@@ -129,6 +129,28 @@ def test_spacing_rules():
         space_candidates(cand, 0.0, 10.0, strongest)
 
 
+def test_optimal_spacing_keeps_the_heaviest_spaced_set():
+    cand = np.array([2.0, 2.6, 3.2, 6.0])
+    strength = [1.0, 1.5, 1.0, 0.2]
+    greedy = SegmentationParams(min_spacing_s=1.0, spacing="strongest")
+    optimal = SegmentationParams(min_spacing_s=1.0, spacing="optimal")
+    # strongest first: 2.6 takes out both neighbours (total 1.7); optimal keeps 2.0 and 3.2 (total 2.2)
+    assert space_candidates(cand, 0.0, 10.0, greedy, strength).tolist() == [2.6, 6.0]
+    assert space_candidates(cand, 0.0, 10.0, optimal, strength).tolist() == [2.0, 3.2, 6.0]
+    # never two closer than the spacing, nothing near the ends, and the largest total over all subsets
+    rng = np.random.default_rng(0)
+    t, w = np.sort(rng.uniform(0, 8, 12)), rng.uniform(0.1, 1, 12)
+    got = space_candidates(t, 0.0, 8.0, optimal, w)
+    assert (np.diff(got) >= 1.0).all() and got.min() >= 1.0 and got.max() <= 7.0
+    inside = np.flatnonzero((t >= 1.0) & (t <= 7.0))
+    best = 0.0
+    for mask in range(1 << len(inside)):
+        pick = inside[[(mask >> b) & 1 == 1 for b in range(len(inside))]]
+        if (np.diff(t[pick]) >= 1.0).all():
+            best = max(best, float(w[pick].sum()))
+    assert float(w[np.isin(t, got)].sum()) == pytest.approx(best)
+
+
 def test_fluent_filter_drops_repeats_and_keeps_unknown_frames():
     a, b = frozenset({("closed_gripper", "PSM1")}), frozenset({("at_center", "PSM1")})
     table = {0.0: a, 2.0: a, 4.0: a, 6.0: b, 8.0: None, 10.0: b}
