@@ -1,0 +1,95 @@
+"""Identification over many seeds of the twin's Test A, B and C: how much of a figure is the seed.
+
+One seed of a test is 4 to 10 executions, and prototype mode learns from one of them, so a single
+seed's F1 moves by 10 points or more from seed to seed. This makes each test for every seed given
+(``ringseg dataset test-x --seed S``, in a temporary folder), evaluates it (prototype mode, the
+default parameters, ``--frames truth`` unless told otherwise) and prints, per test, every seed's
+matching score and average F1 (ours and the f1-only baseline), then their mean and standard
+deviation beside the paper's figures.
+
+Run: ``python benchmarks/eval_seeds.py [--seeds 0-7] [--frames truth|twin] [--json out.json]``.
+About 30 s a seed with truth frames on 2 cores.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from ringseg.atomic import write_json  # noqa: E402
+from ringseg.cli.frames import load_inputs  # noqa: E402
+from ringseg.io import write_recording  # noqa: E402
+from ringseg.pipeline import IdentifyParams, evaluate, identify  # noqa: E402
+from ringseg.progress import progress  # noqa: E402
+from ringseg.tables import PAPER_CLASSIFICATION, PAPER_MATCHING, PAPER_TESTS  # noqa: E402
+from twin.dataset import make_dataset  # noqa: E402
+
+
+def seed_list(text: str) -> list[int]:
+    """``"0-7"`` or ``"0,3,5"`` -> seeds."""
+    out: list[int] = []
+    for part in text.split(","):
+        lo, _, hi = part.partition("-")
+        out.extend(range(int(lo), int(hi or lo) + 1))
+    return out
+
+
+def evaluate_seed(test: str, seed: int, frames: str, root: Path) -> dict:
+    """Make ``test`` with ``seed`` under ``root`` and evaluate it: the figures of one row."""
+    folder = root / f"{test}-{seed}"
+    make_dataset(test, seed, folder, write_recording)
+    inputs = load_inputs([folder], frames)
+    ev = evaluate(identify(inputs.traces, inputs.sources, IdentifyParams(), inputs.names))
+    cls = ev["classification"]
+    return {"test": test, "seed": seed, "matching": ev["matching_score"]["average"],
+            "f1": cls["ours"]["average"]["f1"], "f1_only": cls["f1_only"]["average"]["f1"],
+            "found": ev["segments"]["found"], "true": ev["segments"]["true"],
+            "boundary_recall": ev["boundary"]["recall"], "boundary_precision": ev["boundary"]["precision"]}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", default="0-7", help="seeds, e.g. 0-7 or 0,2,5")
+    ap.add_argument("--frames", default="truth", choices=("truth", "twin"))
+    ap.add_argument("--json", type=Path, help="also write every row and the summary here")
+    args = ap.parse_args()
+    seeds = seed_list(args.seeds)
+    rows = []
+    t0 = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="ringseg-seeds-") as tmp:
+        jobs = [(t, s) for s in seeds for t in PAPER_TESTS]
+        for test, seed in progress(jobs, "datasets"):
+            rows.append(evaluate_seed(test, seed, args.frames, Path(tmp)))
+    print(f"frames {args.frames}, prototype mode, seeds {args.seeds} ({time.perf_counter() - t0:.0f} s)")
+    print(f"{'test':<7} {'seed':>4} {'matching':>9} {'F1 ours':>8} {'F1 f1-only':>11} {'found/true':>11} {'bound. R/P':>11}")
+    for r in rows:
+        print(f"{r['test']:<7} {r['seed']:>4} {r['matching']:>9.2f} {r['f1']:>8.2f} {r['f1_only']:>11.2f} "
+              f"{r['found']:>5}/{r['true']:<5} {r['boundary_recall']:>5.1f}/{r['boundary_precision']:<5.1f}")
+    summary = {}
+    print(f"\n{'test':<7} {'matching mean+-sd (paper)':>27} {'F1 mean+-sd (paper)':>24} {'f1-only (paper)':>17} "
+          f"{'ours > f1-only':>15}")
+    for test in PAPER_TESTS:
+        sel = [r for r in rows if r["test"] == test]
+        m, f, b = (np.array([r[k] for r in sel]) for k in ("matching", "f1", "f1_only"))
+        paper_m = PAPER_MATCHING[test]["average"]
+        paper_f = PAPER_CLASSIFICATION[test]["ours"]["average"]["f1"]
+        paper_b = PAPER_CLASSIFICATION[test]["f1_only"]["average"]["f1"]
+        summary[test] = {"matching_mean": float(m.mean()), "matching_sd": float(m.std()), "f1_mean": float(f.mean()),
+                         "f1_sd": float(f.std()), "f1_only_mean": float(b.mean()), "seeds": len(sel),
+                         "ours_beats_f1_only": int((f > b).sum())}
+        print(f"{test:<7} {m.mean():>11.2f} +- {m.std():<5.2f} ({paper_m:.2f}) {f.mean():>8.2f} +- {f.std():<5.2f} "
+              f"({paper_f:.2f}) {b.mean():>7.2f} ({paper_b:.2f}) {int((f > b).sum()):>9} of {len(sel)}")
+    if args.json:
+        write_json(args.json, {"frames": args.frames, "rows": rows, "summary": summary})
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
