@@ -18,7 +18,7 @@ setting); which segments are short is decided from their durations without label
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
@@ -249,12 +249,17 @@ def match_clusters(clusters: np.ndarray, truth: Sequence[str]) -> dict[int, str]
 
 
 def reference_seeds(labels: Sequence[str], execution: Sequence[int], reference: int = 0,
-                    classes: Sequence[str] | None = None) -> dict[str, int]:
-    """The prototype seeds: the first occurrence of each class in execution ``reference``.
+                    classes: Sequence[str] | None = None,
+                    distance: Callable[[str], np.ndarray] | None = None) -> dict[str, int]:
+    """The prototype seeds: one segment per class, from execution ``reference``.
 
+    ``distance``: None gives each class's first occurrence in the reference execution (the authors'
+    reading); a callable ``class -> (N, N) distances`` gives the **medoid** of the class's segments
+    in the reference execution on that distance (the one with the smallest sum of distances to the
+    others; ties: the earliest), which the first occurrence is when the class occurs once there.
     A class absent from the reference execution takes its first occurrence in the dataset.
-    ``labels``: the true class of each segment (only the seeds' are used); ``execution``: the
-    execution index of each segment.
+    ``labels``: the true class of each segment (only the reference execution's are used, and a
+    fallback's); ``execution``: the execution index of each segment.
     """
     labels = list(labels)
     execution = list(execution)
@@ -262,6 +267,10 @@ def reference_seeds(labels: Sequence[str], execution: Sequence[int], reference: 
     seeds: dict[str, int] = {}
     for c in classes:
         in_ref = [i for i, (lab, e) in enumerate(zip(labels, execution)) if lab == c and e == reference]
+        if distance is not None and len(in_ref) > 1:
+            d = np.asarray(distance(c))[np.ix_(in_ref, in_ref)]
+            seeds[c] = in_ref[int(np.argmin(d.sum(axis=1)))]
+            continue
         anywhere = [i for i, lab in enumerate(labels) if lab == c]
         if in_ref or anywhere:
             seeds[c] = (in_ref or anywhere)[0]

@@ -27,11 +27,13 @@ from ringseg.model import ACTIONS, SHORT_ACTIONS, Trace
 from ringseg.segmentation import FluentSource, Segmentation, SegmentationParams, segment_signature
 
 MODES = ("prototype", "unsupervised")
+SEED_CHOICES = ("medoid", "first")
 
 #: What prototype mode says about its use of labels (in result.json and evaluate's output).
-PROTOTYPE_NOTE = ("prototype mode uses labels for one seed segment per action: the first occurrence "
-                  "of each action in the reference execution (its first occurrence in the dataset when "
-                  "the reference's segments have none); no other label is used")
+PROTOTYPE_NOTE = ("prototype mode uses the labels of the reference execution only, to pick one seed segment "
+                  "per action: the medoid of that action's segments there (seeds='medoid', the default) or "
+                  "its first occurrence (seeds='first'); an action the reference lacks takes its first "
+                  "occurrence in the dataset; no other label is used")
 UNSUPERVISED_NOTE = "unsupervised mode uses no labels; groups are named by the best one-to-one matching to the true actions"
 
 
@@ -53,6 +55,10 @@ class IdentifyParams:
             uses ``"extent"`` for ``"auto"``/``"seed"``. Segments in which no arm moves are short in
             every split but ``"none"``.
         reference: index of the reference execution (prototype mode's seeds).
+        seeds: which of the reference execution's segments of an action is its seed (prototype
+            mode): ``"medoid"`` (default): the one with the smallest sum of distances to the
+            others (on the distance its class is compared on); ``"first"``: the first occurrence
+            (the authors' reading). Both read the labels of the reference execution only.
         n_clusters_long, n_clusters_short: unsupervised mode's clusters (ring transfer: 3 + 3).
         linkage: unsupervised mode's linkage.
         k: the retrieved-list length (None: the occurrences of the most frequent true action,
@@ -64,6 +70,7 @@ class IdentifyParams:
     features: FeatureParams = field(default_factory=FeatureParams)
     split: str | float = "auto"
     reference: int = 0
+    seeds: str = "medoid"
     n_clusters_long: int = 3
     n_clusters_short: int = 3
     linkage: str = "average"
@@ -74,6 +81,8 @@ class IdentifyParams:
             raise ParameterError("mode", f"expected one of {', '.join(MODES)}, got {self.mode!r}")
         self.segmentation.check()
         self.features.check()
+        if self.seeds not in SEED_CHOICES:
+            raise ParameterError("seeds", f"expected one of {', '.join(SEED_CHOICES)}, got {self.seeds!r}")
         if self.reference < 0:
             raise ParameterError("reference", f"expected an execution index >= 0, got {self.reference}")
 
@@ -194,8 +203,8 @@ def classify(features: SegmentFeatures, distances: Distances, short: np.ndarray,
              kind: str, truth: Sequence[str | None], execution: Sequence[int], classes: Sequence[str]) -> Classification:
     """One classification (``kind``: ``"f1f2f3"`` ours or ``"f1"`` baseline) in ``params.mode``.
 
-    ``truth`` is read only for the seeds (prototype mode: each action's first occurrence in the
-    reference execution, or in the dataset when the reference's segments have none) and, in
+    ``truth`` is read only for the seeds (prototype mode: see :func:`ringseg.classify.reference_seeds`;
+    the reference execution's labels, a fallback's when the reference lacks an action) and, in
     unsupervised mode, to name the groups (where it is None the group keeps ``group<id>``).
     """
     if params.mode == "prototype":
@@ -205,7 +214,7 @@ def classify(features: SegmentFeatures, distances: Distances, short: np.ndarray,
                                  f"#{params.reference} (a .labels.json beside it); none were found "
                                  "(use --mode unsupervised for recordings without any labels)")
         seeds = reference_seeds([lab if lab is not None else "" for lab in truth], execution, params.reference,
-                                [c for c in classes if c])
+                                [c for c in classes if c], _seed_distance(distances, kind, params.seeds))
         clf = PrototypeClassifier(k=params.k, features=kind,
                                   short_classes=[c for c in classes if c in SHORT_ACTIONS],
                                   split_by="seed" if params.split in ("seed", "auto") else "segment")
@@ -219,6 +228,21 @@ def classify(features: SegmentFeatures, distances: Distances, short: np.ndarray,
     name = {g: names.get(g, f"group{g}") for g in set(groups)}
     return Classification([name[g] for g in groups], clf_u.distance_,
                           {name[g]: r for g, r in clf_u.ranking_.items()}, groups=groups)
+
+
+def _seed_distance(distances: Distances, kind: str, how: str) -> Callable[[str], np.ndarray] | None:
+    """class -> the (N, N) distance its seed is chosen on (``how="medoid"``), or None (``"first"``)."""
+    if how == "first":
+        return None
+    cache: dict[str, np.ndarray] = {}
+
+    def of_class(c: str) -> np.ndarray:
+        which = "kinematic" if kind == "f1" else ("boolean" if c in SHORT_ACTIONS else "mixed")
+        if which not in cache:
+            cache[which] = distances.of_kind(which)
+        return cache[which]
+
+    return of_class
 
 
 def identify_segments(traces: list[TraceSegments], params: IdentifyParams) -> Identification:

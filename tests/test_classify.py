@@ -110,6 +110,26 @@ def test_reference_seeds_first_occurrence_in_reference_execution():
     assert seeds == {"move_ring": 3, "release": 4, "grasp": 2, "move_center": 5}
 
 
+def test_reference_seeds_medoid_is_the_most_central_reference_segment():
+    # reference execution 0 has three move_ring segments at x = 0, 5, 6: the medoid is x = 5 (sum of
+    # distances 6) not the first (11); grasp occurs once there (its only segment); release only in
+    # execution 1 (its first occurrence in the dataset, whatever the distance)
+    x = np.array([0.0, 5.0, 6.0, 9.0, 5.5, 7.0])
+    labels = ["move_ring", "move_ring", "move_ring", "grasp", "move_ring", "release"]
+    execution = [0, 0, 0, 0, 1, 1]
+    d = np.abs(x[:, None] - x[None, :])
+    asked = []
+
+    def distance(c):
+        asked.append(c)
+        return d
+
+    seeds = reference_seeds(labels, execution, 0, ["move_ring", "grasp", "release"], distance)
+    assert seeds == {"move_ring": 1, "grasp": 3, "release": 5}
+    assert asked == ["move_ring"]  # only a class with several reference segments needs a distance
+    assert reference_seeds(labels, execution, 0, ["move_ring"]) == {"move_ring": 0}
+
+
 def test_prototype_split_by_seed_compares_each_seed_on_its_own_distance():
     # segment 2 is kinematically identical to the long seed 0 but shares its Booleans with the
     # short seed 1: on the seed's own distance it is at 0 from the short seed (Booleans only)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -112,6 +113,24 @@ def test_unsupervised_uses_no_labels_and_names_groups_at_evaluation(dataset):
     bare = [Trace(time=t.time, arms=t.arms) for t in traces]
     again = identify(bare, sources, IdentifyParams(mode="unsupervised"))
     assert again.ours.groups == ident.ours.groups
+
+
+@pytest.mark.parametrize("seeds", ["medoid", "first"])
+def test_prototype_reads_only_the_reference_executions_labels(dataset, seeds):
+    traces, sources = dataset
+    params = IdentifyParams(mode="prototype", seeds=seeds)
+    ident = identify(traces, sources, params)
+    # scramble the labels of the other executions: nothing that prototype mode outputs changes
+    names = sorted({s.action for s in traces[0].segments})
+    scrambled = [traces[0]] + [replace(t, segments=tuple(replace(s, action=names[(i * 5) % len(names)])
+                                                           for i, s in enumerate(t.segments)))
+                               for t in traces[1:]]
+    again = identify(scrambled, sources, params)
+    assert again.ours.seeds == ident.ours.seeds
+    assert again.ours.labels == ident.ours.labels
+    assert all(j < len(ident.traces[0].bounds) for j in ident.ours.seeds.values())
+    with pytest.raises(ParameterError, match="seeds"):
+        IdentifyParams(seeds="best").check()
 
 
 def test_prototype_without_reference_labels_is_refused(dataset):

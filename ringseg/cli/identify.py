@@ -15,6 +15,9 @@ def add_identification_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--frames", choices=("recorded", "twin", "truth", "none"), default="none",
                    help="where fluents come from (default: none = kinematics only)")
     p.add_argument("--reference", type=int, default=0, help="reference execution for prototype seeds (default 0)")
+    p.add_argument("--seeds", choices=("medoid", "first"), default="medoid",
+                   help="which of the reference execution's segments of an action is its seed: the medoid "
+                        "or the first occurrence (default medoid)")
     p.add_argument("--alpha", type=float, default=0.20, help="peak height fraction (default 0.20)")
     p.add_argument("--cutoff-hz", type=float, default=1.5, help="low-pass cut-off in Hz (default 1.5)")
     p.add_argument("--window", type=int, default=21, help="Savitzky-Golay window in samples (default 21)")
@@ -66,7 +69,7 @@ def params_from_args(args: argparse.Namespace, n_classes: int | None = None, has
     if n_classes is not None:  # a vocabulary other than ring transfer's six actions
         kw = {"n_clusters_long": n_classes, "n_clusters_short": 0}
     params = IdentifyParams(mode=args.mode, segmentation=seg, features=FeatureParams(f3_tolerance=args.f3_tolerance),
-                            split=split, reference=args.reference, **kw)
+                            split=split, reference=args.reference, seeds=args.seeds, **kw)
     params.check()
     return params
 
