@@ -6,7 +6,7 @@ Two estimators, both ``fit(distances, short, ...)`` with learned attributes endi
   action (the first occurrence of each action in a reference execution; **the only labels used**);
   every segment goes to its nearest seed; each class's retrieved list is its members sorted by
   distance to the seed, at most ``k`` long (k = occurrences of the most frequent action).
-- :class:`UnsupervisedClassifier` — no labels at all: average-linkage clustering of the same
+- :class:`UnsupervisedClassifier` — no labels at all: complete-linkage clustering of the same
   distance matrix (``AgglomerativeClustering(metric="precomputed")``), separately for short and
   long segments; each cluster's prototype is its medoid. Clusters get names only at evaluation
   (:func:`match_clusters`, the best one-to-one matching to the true actions).
@@ -175,18 +175,20 @@ class PrototypeClassifier:
 
 
 class UnsupervisedClassifier:
-    """Average-linkage clustering on the precomputed distance; medoids as prototypes; no labels.
+    """Agglomerative clustering on the precomputed distance; medoids as prototypes; no labels.
 
     Args:
         n_clusters_long, n_clusters_short: clusters for long and short segments (ring transfer: 3
             and 3). With no short segments (or ``features="f1"``), ``n_clusters_long +
             n_clusters_short`` clusters of all segments.
         features: ``"f1f2f3"`` or ``"f1"`` (baseline).
-        linkage: scikit-learn linkage (``"average"``, ``"complete"``, ``"single"``).
+        linkage: scikit-learn linkage (``"complete"``, default: the largest distance between two
+            groups' members decides; ``"average"``, ``"single"``). Complete linkage keeps groups compact
+            (average linkage tends to one large group and a few outliers' groups).
     """
 
     def __init__(self, n_clusters_long: int = 3, n_clusters_short: int = 3, features: str = "f1f2f3",
-                 linkage: str = "average"):
+                 linkage: str = "complete"):
         self.n_clusters_long = n_clusters_long
         self.n_clusters_short = n_clusters_short
         self.features = features

@@ -73,7 +73,7 @@ class IdentifyParams:
     seeds: str = "medoid"
     n_clusters_long: int = 3
     n_clusters_short: int = 3
-    linkage: str = "average"
+    linkage: str = "complete"
     k: int | None = None
 
     def check(self) -> None:
