@@ -73,6 +73,16 @@ class SegmentationParams:
             the largest total strength (weighted interval scheduling, solved exactly by dynamic
             programming): where strongest-first lets one peak between two others 0.6 s away on
             either side take out both, the optimal set keeps the two when together they are stronger.
+        penalty: the cost of one changepoint, in strength units (the sum over the active features
+            of |d2| / max|d2| at the peak, see :func:`candidate_peaks`), for ``spacing="optimal"``
+            and ``"strongest"`` (paper: none). ``"optimal"`` keeps the spaced set with the largest
+            sum of (strength - penalty), so a candidate weaker than the penalty never counts and two
+            candidates 1 s apart are both kept only when each is worth its cost (the penalised
+            changepoint objective of PELT-like methods, with the paper's strength as the gain);
+            ``"strongest"`` drops the candidates weaker than it. Default 0 (as the paper). Measured
+            on 36 twin datasets (docs/identification.md, 6c): 0.6 raises the matching score by 1-1.5
+            points and leaves F1, edit and F1@k within +-2 (better on Test A and C, worse on B), so
+            it is an option, not the default.
         placement: ``"motion"`` (default, see below); ``"peak"`` (the paper's figure): a changepoint is the sample of the peak's maximum;
             ``"onset"``: the left point where |d2| crosses ``onset_height`` of the peak's height
             (``scipy.signal.peak_widths``), i.e. where the acceleration starts rather than where it
@@ -100,6 +110,7 @@ class SegmentationParams:
     end_margin_s: float | None = None
     floor_fraction: float = 0.0
     spacing: str = "optimal"
+    penalty: float = 0.0
     placement: str = "motion"
     onset_height: float = 0.9
     min_range_position_m: float = 0.002
@@ -123,6 +134,8 @@ class SegmentationParams:
             raise ParameterError("min_spacing_s", f"expected >= 0, got {self.min_spacing_s}")
         if not 0.0 <= self.floor_fraction < 1.0:
             raise ParameterError("floor_fraction", f"expected 0 <= f < 1, got {self.floor_fraction}")
+        if not (np.isfinite(self.penalty) and self.penalty >= 0):
+            raise ParameterError("penalty", f"expected a finite strength >= 0, got {self.penalty}")
         if self.placement not in PLACEMENTS:
             raise ParameterError("placement", f"expected one of {', '.join(PLACEMENTS)}, got {self.placement!r}")
         if not 0.0 < self.onset_height < 1.0:
@@ -308,17 +321,20 @@ def space_candidates(times: np.ndarray, start: float, end: float, params: Segmen
     one is dropped; ``"candidate"``: after the previous candidate, kept or not (Algorithm 1 as
     printed); ``"strongest"``: candidates are taken strongest first (``strengths``, see
     :func:`candidate_peaks`) and dropped when within ``min_spacing_s`` of one already taken;
-    ``"optimal"``: the subset at least ``min_spacing_s`` apart with the largest total strength.
+    ``"optimal"``: the subset at least ``min_spacing_s`` apart with the largest total of
+    (strength - ``penalty``); both drop the candidates not stronger than ``penalty``.
     """
     times = np.asarray(times, dtype=float)
     if params.spacing in ("strongest", "optimal"):
         if strengths is None or len(strengths) != len(times):
             raise ParameterError("strengths", f"spacing {params.spacing!r} needs one strength per candidate ({len(times)})")
+        strengths = np.asarray(strengths, dtype=float)
         inside = (times - start >= params.min_spacing_s) & (end - times >= params.end_margin)
+        inside &= strengths > params.penalty
         if params.spacing == "optimal":
-            return _heaviest_spaced(times[inside], np.asarray(strengths, dtype=float)[inside], params.min_spacing_s)
+            return _heaviest_spaced(times[inside], strengths[inside] - params.penalty, params.min_spacing_s)
         taken: list[float] = []  # sorted
-        for i in np.argsort(-np.asarray(strengths, dtype=float), kind="stable"):
+        for i in np.argsort(-strengths, kind="stable"):
             c = float(times[i])
             k = bisect_left(taken, c)
             if inside[i] and (k == 0 or c - taken[k - 1] >= params.min_spacing_s) \

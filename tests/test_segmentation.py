@@ -122,7 +122,7 @@ def test_spacing_rules():
     literal = SegmentationParams(min_spacing_s=1.0, spacing="candidate")
     # Algorithm 1 as written: 2.6 and 3.2 are each < 1 s after the previous candidate
     assert space_candidates(cand, 0.0, 10.0, literal).tolist() == [2.0, 5.0]
-    strongest = SegmentationParams(min_spacing_s=1.0, spacing="strongest")
+    strongest = SegmentationParams(min_spacing_s=1.0, spacing="strongest", penalty=0.0)
     # strongest first: 2.6 (3.0) takes out 2.0 and 3.2; 5.0 is kept; 0.5 and 9.5 are outside
     assert space_candidates(cand, 0.0, 10.0, strongest, [9.0, 1.0, 3.0, 2.0, 0.5, 9.0]).tolist() == [2.6, 5.0]
     with pytest.raises(ParameterError, match="strengths"):
@@ -132,8 +132,8 @@ def test_spacing_rules():
 def test_optimal_spacing_keeps_the_heaviest_spaced_set():
     cand = np.array([2.0, 2.6, 3.2, 6.0])
     strength = [1.0, 1.5, 1.0, 0.2]
-    greedy = SegmentationParams(min_spacing_s=1.0, spacing="strongest")
-    optimal = SegmentationParams(min_spacing_s=1.0, spacing="optimal")
+    greedy = SegmentationParams(min_spacing_s=1.0, spacing="strongest", penalty=0.0)
+    optimal = SegmentationParams(min_spacing_s=1.0, spacing="optimal", penalty=0.0)
     # strongest first: 2.6 takes out both neighbours (total 1.7); optimal keeps 2.0 and 3.2 (total 2.2)
     assert space_candidates(cand, 0.0, 10.0, greedy, strength).tolist() == [2.6, 6.0]
     assert space_candidates(cand, 0.0, 10.0, optimal, strength).tolist() == [2.0, 3.2, 6.0]
@@ -149,6 +149,30 @@ def test_optimal_spacing_keeps_the_heaviest_spaced_set():
         if (np.diff(t[pick]) >= 1.0).all():
             best = max(best, float(w[pick].sum()))
     assert float(w[np.isin(t, got)].sum()) == pytest.approx(best)
+
+
+def test_penalty_charges_each_changepoint():
+    cand = np.array([2.0, 2.6, 3.2, 6.0])
+    strength = np.array([1.0, 1.5, 1.0, 0.5])
+    pen = SegmentationParams(min_spacing_s=1.0, spacing="optimal", penalty=0.6)
+    # 2.0 + 3.2 are worth 0.4 + 0.4 after their cost, 2.6 alone 0.9; 6.0 (0.5) is not worth its cost
+    assert space_candidates(cand, 0.0, 10.0, pen, strength).tolist() == [2.6]
+    greedy = SegmentationParams(min_spacing_s=1.0, spacing="strongest", penalty=0.6)
+    assert space_candidates(cand, 0.0, 10.0, greedy, strength).tolist() == [2.6]
+    # against every subset: the largest sum of (strength - penalty)
+    rng = np.random.default_rng(1)
+    t, w = np.sort(rng.uniform(0, 8, 12)), rng.uniform(0.1, 2, 12)
+    got = space_candidates(t, 0.0, 8.0, pen, w)
+    inside = np.flatnonzero((t >= 1.0) & (t <= 7.0))
+    best = 0.0
+    for mask in range(1 << len(inside)):
+        pick = inside[[(mask >> b) & 1 == 1 for b in range(len(inside))]]
+        if (np.diff(t[pick]) >= 1.0).all():
+            best = max(best, float((w[pick] - 0.6).sum()))
+    assert float((w[np.isin(t, got)] - 0.6).sum()) == pytest.approx(best)
+    assert (w[np.isin(t, got)] > 0.6).all()
+    with pytest.raises(ParameterError, match="penalty"):
+        SegmentationParams(penalty=-1.0).check()
 
 
 def test_fluent_filter_drops_repeats_and_keeps_unknown_frames():

@@ -29,6 +29,9 @@ def add_identification_arguments(p: argparse.ArgumentParser) -> None:
                    help="which candidate of a cluster closer than the spacing is kept: the strongest, the first "
                         "after the last kept, or Algorithm 1 as printed (after the previous candidate) "
                         f"(default {d.spacing})")
+    p.add_argument("--penalty", type=float, default=d.penalty,
+                   help="cost of one changepoint in strength units (the sum of |d2|/max|d2| over the features); "
+                        f"the spacing keeps the set with the largest total strength minus cost (default {d.penalty})")
     p.add_argument("--placement", choices=PLACEMENTS, default=d.placement,
                    help="changepoint at the |d2| peak, its onset, or where the motion starts/stops "
                         f"(default {d.placement})")
@@ -63,7 +66,8 @@ def params_from_args(args: argparse.Namespace, n_classes: int | None = None, has
         except ValueError:
             raise ParameterError("--split", f"expected auto, seed, extent, otsu, none or seconds, got {args.split!r}") from None
     seg = SegmentationParams(alpha=args.alpha, cutoff_hz=args.cutoff_hz, savgol_window=args.window,
-                             min_spacing_s=args.min_spacing, spacing=args.spacing, placement=args.placement,
+                             min_spacing_s=args.min_spacing, spacing=args.spacing, penalty=args.penalty,
+                             placement=args.placement,
                              onset_height=args.onset_height)
     kw = {}
     if n_classes is not None:  # a vocabulary other than ring transfer's six actions
