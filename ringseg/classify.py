@@ -3,7 +3,8 @@
 Two estimators, both ``fit(distances, short, ...)`` with learned attributes ending in ``_``:
 
 - :class:`PrototypeClassifier` — the authors' reading of the paper's "k-NN": one seed segment per
-  action (the first occurrence of each action in a reference execution; **the only labels used**);
+  action from a reference execution (:func:`reference_seeds`: its medoid or its first occurrence
+  there; **the reference execution's labels are the only ones used**);
   every segment goes to its nearest seed; each class's retrieved list is its members sorted by
   distance to the seed, at most ``k`` long (k = occurrences of the most frequent action).
 - :class:`UnsupervisedClassifier` — no labels at all: complete-linkage clustering of the same
