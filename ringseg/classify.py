@@ -7,10 +7,11 @@ Two estimators, both ``fit(distances, short, ...)`` with learned attributes endi
   there; **the reference execution's labels are the only ones used**);
   every segment goes to its nearest seed; each class's retrieved list is its members sorted by
   distance to the seed, at most ``k`` long (k = occurrences of the most frequent action).
-- :class:`UnsupervisedClassifier` — no labels at all: complete-linkage clustering of the same
-  distance matrix (``AgglomerativeClustering(metric="precomputed")``), separately for short and
-  long segments; each cluster's prototype is its medoid. Clusters get names only at evaluation
-  (:func:`match_clusters`, the best one-to-one matching to the true actions).
+- :class:`UnsupervisedClassifier` — no labels at all: k-medoids (:func:`pam`) of all segments on
+  the [f2, f3] distance, or complete-linkage clustering of the mixed distance for long segments
+  and of [f2, f3] for short ones (``AgglomerativeClustering(metric="precomputed")``); each group's
+  prototype is its medoid. Groups get names only at evaluation (:func:`match_clusters`, the best
+  one-to-one matching to the true actions).
 
 Short segments are compared on [f2, f3] only, long ones on [f1, f2, f3] (the paper's best
 setting); which segments are short is decided from their durations without labels
@@ -175,51 +176,110 @@ class PrototypeClassifier:
         return self
 
 
+def pam(D: np.ndarray, k: int, max_swaps: int = 200) -> np.ndarray:
+    """k-medoids of N items by PAM (Kaufman and Rousseeuw): the k medoid indices, (k,) ints.
+
+    ``D``: (N, N) precomputed distances. BUILD takes the item with the smallest sum of distances,
+    then, k - 1 times, the item that lowers the total distance to the nearest medoid the most;
+    SWAP then replaces, while it lowers the total, the one medoid by the one non-medoid that
+    lowers it the most. Deterministic (ties: the lowest index); a local optimum of the k-medoids
+    objective (sum over items of the distance to their nearest medoid).
+    """
+    D = np.asarray(D, dtype=float)
+    n = len(D)
+    if not 1 <= k <= n:
+        raise ParameterError("n_clusters", f"expected 1 <= k <= {n} items, got {k}")
+    medoids = [int(np.argmin(D.sum(axis=1)))]
+    nearest = D[:, medoids[0]].copy()
+    while len(medoids) < k:
+        gain = np.maximum(nearest[:, None] - D, 0.0).sum(axis=0)
+        gain[medoids] = -1.0
+        c = int(np.argmax(gain))
+        medoids.append(c)
+        nearest = np.minimum(nearest, D[:, c])
+    cost = float(nearest.sum())
+    for _ in range(max_swaps):
+        best = (cost, -1, -1)
+        for j in range(k):
+            rest = D[:, [m for i, m in enumerate(medoids) if i != j]]
+            without = rest.min(axis=1) if rest.shape[1] else np.full(n, np.inf)
+            total = np.minimum(without[:, None], D).sum(axis=0)
+            o = int(np.argmin(total))
+            if total[o] < best[0] - 1e-12 * max(1.0, abs(best[0])):
+                best = (float(total[o]), j, o)
+        if best[1] < 0:
+            break
+        cost, medoids[best[1]] = best[0], best[2]
+    return np.asarray(medoids, dtype=int)
+
+
+#: How :class:`UnsupervisedClassifier` groups segments.
+GROUPINGS: tuple[str, ...] = ("pam", "agglomerative")
+
+
 class UnsupervisedClassifier:
-    """Agglomerative clustering on the precomputed distance; medoids as prototypes; no labels.
+    """Groups of segments found on the precomputed distance, with medoids as prototypes; no labels.
 
     Args:
-        n_clusters_long, n_clusters_short: clusters for long and short segments (ring transfer: 3
-            and 3). With no short segments (or ``features="f1"``), ``n_clusters_long +
-            n_clusters_short`` clusters of all segments.
+        n_clusters_long, n_clusters_short: groups of long and short segments (ring transfer: 3 and 3).
         features: ``"f1f2f3"`` or ``"f1"`` (baseline).
-        linkage: scikit-learn linkage (``"complete"``, default: the largest distance between two
-            groups' members decides; ``"average"``, ``"single"``). Complete linkage keeps groups compact
-            (average linkage tends to one large group and a few outliers' groups).
+        method: ``"pam"`` (default): k-medoids (:func:`pam`) of all segments together into
+            ``n_clusters_long + n_clusters_short`` groups, on ``distance`` (f1 for the baseline), no
+            short/long split; ``"agglomerative"``: long segments (``short`` in :meth:`fit` False) into
+            ``n_clusters_long`` groups on the mixed distance and short ones into ``n_clusters_short``
+            on [f2, f3], by scikit-learn's agglomerative clustering with ``linkage``, each group's
+            medoid its prototype (all segments together when none is short).
+        distance: ``"boolean"`` (default: [f2, f3]) or ``"mixed"``, the distance ``"pam"`` groups on.
+        linkage: for ``"agglomerative"``: ``"complete"`` (default), ``"average"`` or ``"single"``.
     """
 
     def __init__(self, n_clusters_long: int = 3, n_clusters_short: int = 3, features: str = "f1f2f3",
-                 linkage: str = "complete"):
+                 linkage: str = "complete", method: str = "pam", distance: str = "boolean"):
         self.n_clusters_long = n_clusters_long
         self.n_clusters_short = n_clusters_short
         self.features = features
         self.linkage = linkage
+        self.method = method
+        self.distance = distance
+
+    def _groups(self, n: int, short: np.ndarray) -> list[tuple[np.ndarray, str, int]]:
+        long_kind, short_kind = _kinds(self.features, short)
+        if self.method == "pam":
+            kind = "kinematic" if self.features == "f1" else self.distance
+            return [(np.ones(n, dtype=bool), kind, self.n_clusters_long + self.n_clusters_short)]
+        short = short if self.features != "f1" else np.zeros(n, dtype=bool)
+        if not short.any():
+            return [(~short, long_kind, self.n_clusters_long + self.n_clusters_short)]
+        return [(~short, long_kind, self.n_clusters_long), (short, short_kind, self.n_clusters_short)]
 
     def fit(self, distances: Distances, short: np.ndarray) -> "UnsupervisedClassifier":
+        """Group the N segments (``short``: (N,) the label-free split, used by ``"agglomerative"``)."""
         n = len(distances.euclidean)
-        long_kind, short_kind = _kinds(self.features, np.asarray(short))
-        short = np.asarray(short, dtype=bool) if self.features != "f1" else np.zeros(n, dtype=bool)
         if self.n_clusters_long < 1 or self.n_clusters_short < 0:
             raise ParameterError("n_clusters", "expected at least one long cluster and >= 0 short ones")
-        groups = [(~short, long_kind, self.n_clusters_long), (short, short_kind, self.n_clusters_short)]
-        if not short.any():
-            groups = [(~short, long_kind, self.n_clusters_long + self.n_clusters_short)]
+        if self.method not in GROUPINGS:
+            raise ParameterError("method", f"expected one of {', '.join(GROUPINGS)}, got {self.method!r}")
+        if self.distance not in ("boolean", "mixed"):
+            raise ParameterError("distance", f"expected 'boolean' or 'mixed', got {self.distance!r}")
+        short = np.asarray(short, dtype=bool)
         labels = np.full(n, -1, dtype=int)
         dist = np.zeros(n)
         medoids: dict[int, int] = {}
         next_id = 0
-        for mask, kind, n_cl in groups:
+        for mask, kind, n_cl in self._groups(n, short):
             idx = np.flatnonzero(mask)
             if len(idx) == 0 or n_cl == 0:
                 continue
             D = distances.of_kind(kind)[np.ix_(idx, idx)]
             n_cl = min(n_cl, len(idx))
-            if n_cl == 1:
+            if self.method == "pam":
+                sub = np.argmin(D[:, pam(D, n_cl)], axis=1)
+            elif n_cl == 1:
                 sub = np.zeros(len(idx), dtype=int)
             else:
                 sub = AgglomerativeClustering(n_clusters=n_cl, metric="precomputed",
                                               linkage=self.linkage).fit_predict(D)
-            for c in range(n_cl):
+            for c in np.unique(sub):
                 members = np.flatnonzero(sub == c)
                 m = members[int(np.argmin(D[np.ix_(members, members)].sum(axis=1)))]
                 labels[idx[members]] = next_id

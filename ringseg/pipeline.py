@@ -17,8 +17,8 @@ from typing import Any
 import numpy as np
 
 from ringseg import metrics as M
-from ringseg.classify import (PrototypeClassifier, UnsupervisedClassifier, match_clusters, reference_seeds,
-                              split_short)
+from ringseg.classify import (GROUPINGS, PrototypeClassifier, UnsupervisedClassifier, match_clusters,
+                              reference_seeds, split_short)
 from ringseg.distance import Distances, compute_distances
 from ringseg.errors import ParameterError
 from ringseg.features import FeatureParams, SegmentFeatures, segment_features
@@ -59,8 +59,12 @@ class IdentifyParams:
             mode): ``"medoid"`` (default): the one with the smallest sum of distances to the
             others (on the distance its class is compared on); ``"first"``: the first occurrence
             (the authors' reading). Both read the labels of the reference execution only.
-        n_clusters_long, n_clusters_short: unsupervised mode's clusters (ring transfer: 3 + 3).
-        linkage: unsupervised mode's linkage.
+        n_clusters_long, n_clusters_short: unsupervised mode's groups (ring transfer: 3 + 3).
+        grouping: unsupervised mode's method: ``"pam"`` (default, k-medoids of all segments on
+            ``group_distance``) or ``"agglomerative"`` (long and short segments apart, ``linkage``);
+            see :class:`ringseg.classify.UnsupervisedClassifier`.
+        group_distance: ``"boolean"`` ([f2, f3], default) or ``"mixed"``, for ``grouping="pam"``.
+        linkage: unsupervised mode's linkage for ``grouping="agglomerative"``.
         k: the retrieved-list length (None: the occurrences of the most frequent true action,
             known at evaluation time).
     """
@@ -73,6 +77,8 @@ class IdentifyParams:
     seeds: str = "medoid"
     n_clusters_long: int = 3
     n_clusters_short: int = 3
+    grouping: str = "pam"
+    group_distance: str = "boolean"
     linkage: str = "complete"
     k: int | None = None
 
@@ -83,6 +89,10 @@ class IdentifyParams:
         self.features.check()
         if self.seeds not in SEED_CHOICES:
             raise ParameterError("seeds", f"expected one of {', '.join(SEED_CHOICES)}, got {self.seeds!r}")
+        if self.grouping not in GROUPINGS:
+            raise ParameterError("grouping", f"expected one of {', '.join(GROUPINGS)}, got {self.grouping!r}")
+        if self.group_distance not in ("boolean", "mixed"):
+            raise ParameterError("group_distance", f"expected 'boolean' or 'mixed', got {self.group_distance!r}")
         if self.reference < 0:
             raise ParameterError("reference", f"expected an execution index >= 0, got {self.reference}")
 
@@ -220,7 +230,8 @@ def classify(features: SegmentFeatures, distances: Distances, short: np.ndarray,
                                   split_by="seed" if params.split in ("seed", "auto") else "segment")
         clf.fit(distances, short, seeds)
         return Classification(list(clf.labels_), clf.distance_, dict(clf.ranking_), seeds=seeds)
-    clf_u = UnsupervisedClassifier(params.n_clusters_long, params.n_clusters_short, kind, params.linkage)
+    clf_u = UnsupervisedClassifier(params.n_clusters_long, params.n_clusters_short, kind, params.linkage,
+                                   method=params.grouping, distance=params.group_distance)
     clf_u.fit(distances, short)
     groups = clf_u.labels_.tolist()
     known = [(g, t) for g, t in zip(groups, truth) if t is not None]

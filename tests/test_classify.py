@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ringseg.classify import (PrototypeClassifier, UnsupervisedClassifier, match_clusters, otsu_threshold,
+from ringseg.classify import (PrototypeClassifier, UnsupervisedClassifier, match_clusters, otsu_threshold, pam,
                               reference_seeds, split_short)
 from ringseg.distance import Distances
 from ringseg.errors import ParameterError
@@ -82,12 +82,14 @@ def test_prototype_k_caps_the_retrieved_list():
         PrototypeClassifier().fit(d, np.zeros(4, bool), {})
 
 
-def test_unsupervised_finds_groups_and_matching_names_them():
+@pytest.mark.parametrize("method", ["pam", "agglomerative"])
+def test_unsupervised_finds_groups_and_matching_names_them(method):
     rng = np.random.default_rng(0)
     centres = np.array([[0, 0], [10, 0], [0, 10]], float)
     pts = np.repeat(centres, 4, axis=0) + rng.normal(0, 0.2, (12, 2))
     d = _distances(pts, np.zeros((12, 1), bool))
-    clf = UnsupervisedClassifier(n_clusters_long=3, n_clusters_short=0).fit(d, np.zeros(12, bool))
+    clf = UnsupervisedClassifier(n_clusters_long=3, n_clusters_short=0, method=method,
+                                 distance="mixed").fit(d, np.zeros(12, bool))
     groups = clf.labels_
     assert len(set(groups.tolist())) == 3
     assert all(len(set(groups[i:i + 4].tolist())) == 1 for i in (0, 4, 8))
@@ -96,6 +98,46 @@ def test_unsupervised_finds_groups_and_matching_names_them():
     assert [names[g] for g in groups] == truth
     for g, m in clf.medoids_.items():
         assert groups[m] == g
+
+
+def test_pam_finds_separated_groups_and_a_local_optimum():
+    x = np.array([0.0, 1.0, 2.0, 10.0, 11.0, 12.0, 20.0, 21.0, 22.0])
+    d = np.abs(x[:, None] - x[None, :])
+    assert sorted(pam(d, 3).tolist()) == [1, 4, 7]
+    assert pam(d, 1).tolist() == [4]
+    # on a random instance: no single swap of a medoid for a non-medoid lowers the total distance
+    rng = np.random.default_rng(3)
+    pts = rng.normal(size=(30, 2))
+    d = np.linalg.norm(pts[:, None] - pts[None], axis=2)
+    med = pam(d, 4)
+
+    def cost(m):
+        return d[:, list(m)].min(axis=1).sum()
+
+    base = cost(med)
+    for j in range(4):
+        for o in set(range(30)) - set(med.tolist()):
+            swapped = med.copy()
+            swapped[j] = o
+            assert cost(swapped) >= base - 1e-9
+    with pytest.raises(ParameterError, match="n_clusters"):
+        pam(d, 31)
+
+
+def test_unsupervised_pam_groups_on_the_booleans_and_refuses_unknown_settings():
+    # kinematics put 0-1 and 2-3 together; the Booleans put 0-2 and 1-3 together: PAM on the
+    # Boolean distance follows the Booleans, on the mixed distance it weighs both
+    pts = np.array([[0, 0], [0.1, 0], [9, 9], [9.1, 9]], float)
+    bools = np.array([[1, 1], [0, 0], [1, 1], [0, 0]], bool)
+    d = _distances(pts, bools)
+    clf = UnsupervisedClassifier(n_clusters_long=2, n_clusters_short=0).fit(d, np.zeros(4, bool))
+    assert clf.labels_[0] == clf.labels_[2] != clf.labels_[1] == clf.labels_[3]
+    base = UnsupervisedClassifier(n_clusters_long=2, n_clusters_short=0, features="f1").fit(d, np.zeros(4, bool))
+    assert base.labels_[0] == base.labels_[1] != base.labels_[2] == base.labels_[3]
+    with pytest.raises(ParameterError, match="method"):
+        UnsupervisedClassifier(method="kmeans").fit(d, np.zeros(4, bool))
+    with pytest.raises(ParameterError, match="distance"):
+        UnsupervisedClassifier(distance="cosine").fit(d, np.zeros(4, bool))
 
 
 def test_match_clusters_one_to_one_leaves_extras_unnamed():

@@ -15,6 +15,12 @@ def add_identification_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--frames", choices=("recorded", "twin", "truth", "none"), default="none",
                    help="where fluents come from (default: none = kinematics only)")
     p.add_argument("--reference", type=int, default=0, help="reference execution for prototype seeds (default 0)")
+    p.add_argument("--grouping", choices=("pam", "agglomerative"), default="pam",
+                   help="unsupervised mode: k-medoids (PAM) of all segments, or agglomerative clustering of "
+                        "long and short segments apart (default pam)")
+    p.add_argument("--group-distance", choices=("boolean", "mixed"), default=None,
+                   help="unsupervised mode with --grouping pam: group on [f2, f3] or the mixed distance "
+                        "(default: boolean with fluents, mixed with --frames none, where [f2, f3] is f3 alone)")
     p.add_argument("--seeds", choices=("medoid", "first"), default="medoid",
                    help="which of the reference execution's segments of an action is its seed: the medoid "
                         "or the first occurrence (default medoid)")
@@ -48,7 +54,8 @@ def params_from_args(args: argparse.Namespace, n_classes: int | None = None, has
 
     ``has_fluents``: whether the inputs carry fluents (default: ``--frames`` is not ``none``); the
     default split is ``auto`` with fluents and ``none`` without (short segments would be compared
-    on f3 alone)."""
+    on f3 alone), and unsupervised mode groups on [f2, f3] with fluents, on the mixed distance
+    without (JIGSAWS Knot_Tying: F1 22.07 on f3 alone, 26.39 mixed)."""
     from ringseg.features import FeatureParams
     from ringseg.pipeline import IdentifyParams
     from ringseg.segmentation import SegmentationParams
@@ -73,7 +80,8 @@ def params_from_args(args: argparse.Namespace, n_classes: int | None = None, has
     if n_classes is not None:  # a vocabulary other than ring transfer's six actions
         kw = {"n_clusters_long": n_classes, "n_clusters_short": 0}
     params = IdentifyParams(mode=args.mode, segmentation=seg, features=FeatureParams(f3_tolerance=args.f3_tolerance),
-                            split=split, reference=args.reference, seeds=args.seeds, **kw)
+                            split=split, reference=args.reference, seeds=args.seeds, grouping=args.grouping,
+                            group_distance=args.group_distance or ("boolean" if has_fluents else "mixed"), **kw)
     params.check()
     return params
 
