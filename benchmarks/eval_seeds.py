@@ -7,8 +7,9 @@ default parameters, ``--frames truth`` unless told otherwise) and prints, per te
 matching score and average F1 (ours and the f1-only baseline), then their mean and standard
 deviation beside the paper's figures.
 
-Run: ``python benchmarks/eval_seeds.py [--seeds 0-7] [--frames truth|twin] [--json out.json]``.
-About 30 s a seed with truth frames on 2 cores.
+Run: ``python benchmarks/eval_seeds.py [--seeds 0-7] [--frames truth|twin] [--mode prototype|unsupervised]
+[--json out.json] [--plot seeds.png]``. About 30 s a seed with truth frames on 2 cores, 100 s with twin
+frames. ``--plot``: every seed's F1 (ours and f1-only) and matching score per test beside the paper's.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from ringseg.atomic import write_json  # noqa: E402
+from ringseg.atomic import write_json, write_with  # noqa: E402
 from ringseg.cli.frames import load_inputs  # noqa: E402
 from ringseg.io import write_recording  # noqa: E402
 from ringseg.pipeline import IdentifyParams, evaluate, identify  # noqa: E402
@@ -41,12 +42,12 @@ def seed_list(text: str) -> list[int]:
     return out
 
 
-def evaluate_seed(test: str, seed: int, frames: str, root: Path) -> dict:
-    """Make ``test`` with ``seed`` under ``root`` and evaluate it: the figures of one row."""
+def evaluate_seed(test: str, seed: int, frames: str, root: Path, mode: str = "prototype") -> dict:
+    """Make ``test`` with ``seed`` under ``root`` and evaluate it in ``mode``: the figures of one row."""
     folder = root / f"{test}-{seed}"
     make_dataset(test, seed, folder, write_recording)
     inputs = load_inputs([folder], frames)
-    ev = evaluate(identify(inputs.traces, inputs.sources, IdentifyParams(), inputs.names))
+    ev = evaluate(identify(inputs.traces, inputs.sources, IdentifyParams(mode=mode), inputs.names))
     cls = ev["classification"]
     return {"test": test, "seed": seed, "matching": ev["matching_score"]["average"],
             "f1": cls["ours"]["average"]["f1"], "f1_only": cls["f1_only"]["average"]["f1"],
@@ -58,7 +59,9 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", default="0-7", help="seeds, e.g. 0-7 or 0,2,5")
     ap.add_argument("--frames", default="truth", choices=("truth", "twin"))
+    ap.add_argument("--mode", default="prototype", choices=("prototype", "unsupervised"))
     ap.add_argument("--json", type=Path, help="also write every row and the summary here")
+    ap.add_argument("--plot", type=Path, help="also draw every seed's figures beside the paper's (PNG)")
     args = ap.parse_args()
     seeds = seed_list(args.seeds)
     rows = []
@@ -66,8 +69,8 @@ def main() -> int:
     with tempfile.TemporaryDirectory(prefix="ringseg-seeds-") as tmp:
         jobs = [(t, s) for s in seeds for t in PAPER_TESTS]
         for test, seed in progress(jobs, "datasets"):
-            rows.append(evaluate_seed(test, seed, args.frames, Path(tmp)))
-    print(f"frames {args.frames}, prototype mode, seeds {args.seeds} ({time.perf_counter() - t0:.0f} s)")
+            rows.append(evaluate_seed(test, seed, args.frames, Path(tmp), args.mode))
+    print(f"frames {args.frames}, {args.mode} mode, seeds {args.seeds} ({time.perf_counter() - t0:.0f} s)")
     print(f"{'test':<7} {'seed':>4} {'matching':>9} {'F1 ours':>8} {'F1 f1-only':>11} {'found/true':>11} {'bound. R/P':>11}")
     for r in rows:
         print(f"{r['test']:<7} {r['seed']:>4} {r['matching']:>9.2f} {r['f1']:>8.2f} {r['f1_only']:>11.2f} "
@@ -87,8 +90,40 @@ def main() -> int:
         print(f"{test:<7} {m.mean():>11.2f} +- {m.std():<5.2f} ({paper_m:.2f}) {f.mean():>8.2f} +- {f.std():<5.2f} "
               f"({paper_f:.2f}) {b.mean():>7.2f} ({paper_b:.2f}) {int((f > b).sum()):>9} of {len(sel)}")
     if args.json:
-        write_json(args.json, {"frames": args.frames, "rows": rows, "summary": summary})
+        write_json(args.json, {"frames": args.frames, "mode": args.mode, "rows": rows, "summary": summary})
+    if args.plot:
+        plot_seeds(rows, args.plot, f"{args.mode} mode, {args.frames} frames")
+        print(f"plot -> {args.plot}")
     return 0
+
+
+def plot_seeds(rows: list[dict], path: Path, title: str) -> Path:
+    """One panel per measure (average F1 ours, f1-only, matching): each seed a dot per test, the mean a
+    bar, the paper's figure a line. PNG, written atomically."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    panels = [("f1", "average F1 ours (%)", lambda t: PAPER_CLASSIFICATION[t]["ours"]["average"]["f1"]),
+              ("f1_only", "average F1 f1-only (%)", lambda t: PAPER_CLASSIFICATION[t]["f1_only"]["average"]["f1"]),
+              ("matching", "average matching (%)", lambda t: PAPER_MATCHING[t]["average"])]
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4))
+    for ax, (key, label, paper) in zip(axes, panels):
+        for i, test in enumerate(PAPER_TESTS):
+            vals = np.array([r[key] for r in rows if r["test"] == test])
+            ax.bar(i, vals.mean(), 0.6, color="0.85", edgecolor="0.5")
+            ax.plot(np.full(len(vals), i) + np.linspace(-0.2, 0.2, len(vals)), vals, "o", ms=4)
+            ax.hlines(paper(test), i - 0.35, i + 0.35, colors="red", label="paper" if i == 0 else None)
+        ax.set_xticks(range(len(PAPER_TESTS)), PAPER_TESTS)
+        ax.set_ylabel(label)
+        ax.set_ylim(0, 100)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"{title}: every seed (dots), their mean (bars), the paper (red)")
+    fig.tight_layout()
+    write_with(path, lambda tmp: fig.savefig(tmp, dpi=110))
+    plt.close(fig)
+    return path
 
 
 if __name__ == "__main__":
