@@ -27,7 +27,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from ringseg.atomic import write_json, write_with  # noqa: E402
 from ringseg.cli.frames import load_inputs  # noqa: E402
 from ringseg.io import write_recording  # noqa: E402
-from ringseg.pipeline import IdentifyParams, evaluate, identify  # noqa: E402
+from ringseg.pipeline import MODES, IdentifyParams, evaluate, identify  # noqa: E402
 from ringseg.progress import progress  # noqa: E402
 from ringseg.tables import PAPER_CLASSIFICATION, PAPER_MATCHING, PAPER_TESTS  # noqa: E402
 from twin.dataset import make_dataset  # noqa: E402
@@ -59,7 +59,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", default="0-7", help="seeds, e.g. 0-7 or 0,2,5")
     ap.add_argument("--frames", default="truth", choices=("truth", "twin"))
-    ap.add_argument("--mode", default="prototype", choices=("prototype", "unsupervised"))
+    ap.add_argument("--mode", default="prototype", choices=MODES)
     ap.add_argument("--json", type=Path, help="also write every row and the summary here")
     ap.add_argument("--plot", type=Path, help="also draw every seed's figures beside the paper's (PNG)")
     args = ap.parse_args()

@@ -24,7 +24,6 @@ from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
-from sklearn.cluster import AgglomerativeClustering
 
 from ringseg.distance import Distances
 from ringseg.errors import ParameterError
@@ -213,8 +212,9 @@ def pam(D: np.ndarray, k: int, max_swaps: int = 200) -> np.ndarray:
     return np.asarray(medoids, dtype=int)
 
 
-#: How :class:`UnsupervisedClassifier` groups segments.
+#: How :class:`UnsupervisedClassifier` groups segments, and the distances ``"pam"`` groups on.
 GROUPINGS: tuple[str, ...] = ("pam", "agglomerative")
+GROUP_DISTANCES: tuple[str, ...] = ("boolean", "mixed")
 
 
 class UnsupervisedClassifier:
@@ -259,8 +259,8 @@ class UnsupervisedClassifier:
             raise ParameterError("n_clusters", "expected at least one long cluster and >= 0 short ones")
         if self.method not in GROUPINGS:
             raise ParameterError("method", f"expected one of {', '.join(GROUPINGS)}, got {self.method!r}")
-        if self.distance not in ("boolean", "mixed"):
-            raise ParameterError("distance", f"expected 'boolean' or 'mixed', got {self.distance!r}")
+        if self.distance not in GROUP_DISTANCES:
+            raise ParameterError("distance", f"expected one of {', '.join(GROUP_DISTANCES)}, got {self.distance!r}")
         short = np.asarray(short, dtype=bool)
         labels = np.full(n, -1, dtype=int)
         dist = np.zeros(n)
@@ -277,6 +277,8 @@ class UnsupervisedClassifier:
             elif n_cl == 1:
                 sub = np.zeros(len(idx), dtype=int)
             else:
+                from sklearn.cluster import AgglomerativeClustering  # only this branch needs scikit-learn
+
                 sub = AgglomerativeClustering(n_clusters=n_cl, metric="precomputed",
                                               linkage=self.linkage).fit_predict(D)
             for c in np.unique(sub):

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from ringseg import metrics as M
-from ringseg.classify import (GROUPINGS, PrototypeClassifier, UnsupervisedClassifier, match_clusters,
+from ringseg.classify import (GROUP_DISTANCES, GROUPINGS, PrototypeClassifier, UnsupervisedClassifier, match_clusters,
                               reference_seeds, split_short)
 from ringseg.distance import Distances, compute_distances
 from ringseg.errors import ParameterError
@@ -91,8 +91,9 @@ class IdentifyParams:
             raise ParameterError("seeds", f"expected one of {', '.join(SEED_CHOICES)}, got {self.seeds!r}")
         if self.grouping not in GROUPINGS:
             raise ParameterError("grouping", f"expected one of {', '.join(GROUPINGS)}, got {self.grouping!r}")
-        if self.group_distance not in ("boolean", "mixed"):
-            raise ParameterError("group_distance", f"expected 'boolean' or 'mixed', got {self.group_distance!r}")
+        if self.group_distance not in GROUP_DISTANCES:
+            raise ParameterError("group_distance",
+                                 f"expected one of {', '.join(GROUP_DISTANCES)}, got {self.group_distance!r}")
         if self.reference < 0:
             raise ParameterError("reference", f"expected an execution index >= 0, got {self.reference}")
 

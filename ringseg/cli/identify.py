@@ -9,27 +9,29 @@ from ringseg.errors import ParameterError
 
 def add_identification_arguments(p: argparse.ArgumentParser) -> None:
     """Options shared by ``identify`` and ``evaluate``."""
-    p.add_argument("--mode", choices=("prototype", "unsupervised"), default="prototype",
+    from ringseg.classify import GROUP_DISTANCES, GROUPINGS
+    from ringseg.pipeline import MODES, SEED_CHOICES
+    from ringseg.segmentation import PLACEMENTS, SPACINGS, SegmentationParams
+
+    p.add_argument("--mode", choices=MODES, default="prototype",
                    help="prototype: one labelled seed per action from the reference execution; "
                         "unsupervised: no labels (default: prototype)")
     p.add_argument("--frames", choices=("recorded", "twin", "truth", "none"), default="none",
                    help="where fluents come from (default: none = kinematics only)")
     p.add_argument("--reference", type=int, default=0, help="reference execution for prototype seeds (default 0)")
-    p.add_argument("--grouping", choices=("pam", "agglomerative"), default="pam",
+    p.add_argument("--grouping", choices=GROUPINGS, default="pam",
                    help="unsupervised mode: k-medoids (PAM) of all segments, or agglomerative clustering of "
                         "long and short segments apart (default pam)")
-    p.add_argument("--group-distance", choices=("boolean", "mixed"), default=None,
+    p.add_argument("--group-distance", choices=GROUP_DISTANCES, default=None,
                    help="unsupervised mode with --grouping pam: group on [f2, f3] or the mixed distance "
                         "(default: boolean with fluents, mixed with --frames none, where [f2, f3] is f3 alone)")
-    p.add_argument("--seeds", choices=("medoid", "first"), default="medoid",
+    p.add_argument("--seeds", choices=SEED_CHOICES, default="medoid",
                    help="which of the reference execution's segments of an action is its seed: the medoid "
                         "or the first occurrence (default medoid)")
     p.add_argument("--alpha", type=float, default=0.20, help="peak height fraction (default 0.20)")
     p.add_argument("--cutoff-hz", type=float, default=1.5, help="low-pass cut-off in Hz (default 1.5)")
     p.add_argument("--window", type=int, default=21, help="Savitzky-Golay window in samples (default 21)")
     p.add_argument("--min-spacing", type=float, default=1.0, help="minimum changepoint spacing in s (default 1)")
-    from ringseg.segmentation import PLACEMENTS, SPACINGS, SegmentationParams
-
     d = SegmentationParams()
     p.add_argument("--spacing", choices=SPACINGS, default=d.spacing,
                    help="which candidate of a cluster closer than the spacing is kept: the strongest, the first "
