@@ -235,7 +235,7 @@
     if (p && !playing) last = null;  // the clock starts at the next frame
     playing = p;
     $("play").textContent = p ? "Pause" : "Play";
-    if (!p) writeState();
+    writeState();  // the state hook says what the page does now, not at the next frame
   }
   function playItems(items) {
     if (!items.length) return;
