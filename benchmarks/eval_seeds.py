@@ -7,8 +7,8 @@ default parameters, ``--frames truth`` unless told otherwise) and prints, per te
 matching score and average F1 (ours and the f1-only baseline), then their mean and standard
 deviation beside the paper's figures.
 
-Run: ``python benchmarks/eval_seeds.py [--seeds 0-7] [--frames truth|twin] [--mode prototype|unsupervised]
-[--json out.json] [--plot seeds.png]``. About 30 s a seed with truth frames on 2 cores, 100 s with twin
+Run: ``python benchmarks/eval_seeds.py [--seeds 0-7] [--tests test-a,test-b,test-c] [--frames truth|twin]
+[--mode prototype|unsupervised] [--tracks auto|joint|apart] [--json out.json] [--plot seeds.png]``. About 30 s a seed with truth frames on 2 cores, 100 s with twin
 frames. ``--plot``: every seed's F1 (ours and f1-only) and matching score per test beside the paper's.
 """
 
@@ -29,6 +29,7 @@ from ringseg.cli.frames import load_inputs  # noqa: E402
 from ringseg.io import write_recording  # noqa: E402
 from ringseg.pipeline import MODES, IdentifyParams, evaluate, identify  # noqa: E402
 from ringseg.progress import progress  # noqa: E402
+from ringseg.segmentation import TRACKS, SegmentationParams  # noqa: E402
 from ringseg.tables import PAPER_CLASSIFICATION, PAPER_MATCHING, PAPER_TESTS  # noqa: E402
 from twin.dataset import make_dataset  # noqa: E402
 
@@ -42,12 +43,14 @@ def seed_list(text: str) -> list[int]:
     return out
 
 
-def evaluate_seed(test: str, seed: int, frames: str, root: Path, mode: str = "prototype") -> dict:
+def evaluate_seed(test: str, seed: int, frames: str, root: Path, mode: str = "prototype",
+                  tracks: str = "auto") -> dict:
     """Make ``test`` with ``seed`` under ``root`` and evaluate it in ``mode``: the figures of one row."""
     folder = root / f"{test}-{seed}"
     make_dataset(test, seed, folder, write_recording)
     inputs = load_inputs([folder], frames)
-    ev = evaluate(identify(inputs.traces, inputs.sources, IdentifyParams(mode=mode), inputs.names))
+    params = IdentifyParams(mode=mode, segmentation=SegmentationParams(tracks=tracks))
+    ev = evaluate(identify(inputs.traces, inputs.sources, params, inputs.names))
     cls = ev["classification"]
     return {"test": test, "seed": seed, "matching": ev["matching_score"]["average"],
             "f1": cls["ours"]["average"]["f1"], "f1_only": cls["f1_only"]["average"]["f1"],
@@ -60,17 +63,23 @@ def main() -> int:
     ap.add_argument("--seeds", default="0-7", help="seeds, e.g. 0-7 or 0,2,5")
     ap.add_argument("--frames", default="truth", choices=("truth", "twin"))
     ap.add_argument("--mode", default="prototype", choices=MODES)
+    ap.add_argument("--tests", default=",".join(PAPER_TESTS), help="tests, comma-separated (default all three)")
+    ap.add_argument("--tracks", default="auto", choices=TRACKS, help="segmentation tracks (default auto)")
     ap.add_argument("--json", type=Path, help="also write every row and the summary here")
     ap.add_argument("--plot", type=Path, help="also draw every seed's figures beside the paper's (PNG)")
     args = ap.parse_args()
     seeds = seed_list(args.seeds)
+    tests = [t for t in PAPER_TESTS if t in args.tests.split(",")]
+    if not tests:
+        ap.error(f"--tests: expected some of {', '.join(PAPER_TESTS)}, got {args.tests!r}")
     rows = []
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="ringseg-seeds-") as tmp:
-        jobs = [(t, s) for s in seeds for t in PAPER_TESTS]
+        jobs = [(t, s) for s in seeds for t in tests]
         for test, seed in progress(jobs, "datasets"):
-            rows.append(evaluate_seed(test, seed, args.frames, Path(tmp), args.mode))
-    print(f"frames {args.frames}, {args.mode} mode, seeds {args.seeds} ({time.perf_counter() - t0:.0f} s)")
+            rows.append(evaluate_seed(test, seed, args.frames, Path(tmp), args.mode, args.tracks))
+    print(f"frames {args.frames}, {args.mode} mode, tracks {args.tracks}, seeds {args.seeds} "
+          f"({time.perf_counter() - t0:.0f} s)")
     print(f"{'test':<7} {'seed':>4} {'matching':>9} {'F1 ours':>8} {'F1 f1-only':>11} {'found/true':>11} {'bound. R/P':>11}")
     for r in rows:
         print(f"{r['test']:<7} {r['seed']:>4} {r['matching']:>9.2f} {r['f1']:>8.2f} {r['f1_only']:>11.2f} "
@@ -78,7 +87,7 @@ def main() -> int:
     summary = {}
     print(f"\n{'test':<7} {'matching mean+-sd (paper)':>27} {'F1 mean+-sd (paper)':>24} {'f1-only (paper)':>17} "
           f"{'ours > f1-only':>15}")
-    for test in PAPER_TESTS:
+    for test in tests:
         sel = [r for r in rows if r["test"] == test]
         m, f, b = (np.array([r[k] for r in sel]) for k in ("matching", "f1", "f1_only"))
         paper_m = PAPER_MATCHING[test]["average"]
@@ -90,14 +99,15 @@ def main() -> int:
         print(f"{test:<7} {m.mean():>11.2f} +- {m.std():<5.2f} ({paper_m:.2f}) {f.mean():>8.2f} +- {f.std():<5.2f} "
               f"({paper_f:.2f}) {b.mean():>7.2f} ({paper_b:.2f}) {int((f > b).sum()):>9} of {len(sel)}")
     if args.json:
-        write_json(args.json, {"frames": args.frames, "mode": args.mode, "rows": rows, "summary": summary})
+        write_json(args.json, {"frames": args.frames, "mode": args.mode, "tracks": args.tracks, "rows": rows,
+                               "summary": summary})
     if args.plot:
-        plot_seeds(rows, args.plot, f"{args.mode} mode, {args.frames} frames")
+        plot_seeds(rows, args.plot, f"{args.mode} mode, {args.frames} frames", tests)
         print(f"plot -> {args.plot}")
     return 0
 
 
-def plot_seeds(rows: list[dict], path: Path, title: str) -> Path:
+def plot_seeds(rows: list[dict], path: Path, title: str, tests: tuple[str, ...] | list[str] = PAPER_TESTS) -> Path:
     """One panel per measure (average F1 ours, f1-only, matching): each seed a dot per test, the mean a
     bar, the paper's figure a line. PNG, written atomically."""
     import matplotlib
@@ -110,12 +120,12 @@ def plot_seeds(rows: list[dict], path: Path, title: str) -> Path:
               ("matching", "average matching (%)", lambda t: PAPER_MATCHING[t]["average"])]
     fig, axes = plt.subplots(1, 3, figsize=(13, 4))
     for ax, (key, label, paper) in zip(axes, panels):
-        for i, test in enumerate(PAPER_TESTS):
+        for i, test in enumerate(tests):
             vals = np.array([r[key] for r in rows if r["test"] == test])
             ax.bar(i, vals.mean(), 0.6, color="0.85", edgecolor="0.5")
             ax.plot(np.full(len(vals), i) + np.linspace(-0.2, 0.2, len(vals)), vals, "o", ms=4)
             ax.hlines(paper(test), i - 0.35, i + 0.35, colors="red", label="paper" if i == 0 else None)
-        ax.set_xticks(range(len(PAPER_TESTS)), PAPER_TESTS)
+        ax.set_xticks(range(len(tests)), tests)
         ax.set_ylabel(label)
         ax.set_ylim(0, 100)
     axes[0].legend(fontsize=8)

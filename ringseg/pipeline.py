@@ -25,6 +25,7 @@ from ringseg.features import FeatureParams, SegmentFeatures, segment_features
 from ringseg.fluents import format_atom
 from ringseg.model import ACTIONS, SHORT_ACTIONS, Trace
 from ringseg.segmentation import FluentSource, Segmentation, SegmentationParams, segment_signature
+from ringseg.tracks import ArmFluents, arm_signature, track_slots
 
 MODES = ("prototype", "unsupervised")
 SEED_CHOICES = ("medoid", "first")
@@ -103,8 +104,10 @@ class IdentifyParams:
 
 @dataclass
 class TraceSegments:
-    """One trace's segmentation and segment features.
+    """One track of a trace: its segmentation and segment features.
 
+    ``track``: None for the paper's one timeline over both arms, or the arm a per-arm track
+    segments (see :mod:`ringseg.tracks`; ``truth`` then holds that arm's true segments only).
     ``seconds``: segmentation + features, excluding the fluent source (rendering, perception);
     ``fluent_seconds``: the time spent in the fluent source."""
 
@@ -117,6 +120,7 @@ class TraceSegments:
     seconds: float
     truth: tuple | None = None
     fluent_seconds: float = 0.0
+    track: str | None = None
 
 
 @dataclass
@@ -146,15 +150,42 @@ class Identification:
     classify_seconds: float
 
     def per_trace_ms(self) -> list[float]:
-        """Identification time per trace (ms): its segmentation + features, plus its share of the
-        dataset's classification."""
-        share = self.classify_seconds / max(len(self.traces), 1)
-        return [1000.0 * (t.seconds + share) for t in self.traces]
+        """Identification time per recording (ms): the segmentation + features of its tracks, plus
+        its share of the dataset's classification."""
+        seconds = [0.0] * (executions(self.traces)[-1] + 1)
+        for e, t in zip(executions(self.traces), self.traces):
+            seconds[e] += t.seconds
+        share = self.classify_seconds / max(len(seconds), 1)
+        return [1000.0 * (s + share) for s in seconds]
+
+
+def executions(traces: Sequence[TraceSegments]) -> list[int]:
+    """The recording index of each track: per-arm tracks of one recording follow each other and
+    share its name."""
+    out: list[int] = []
+    for i, t in enumerate(traces):
+        same = i > 0 and t.track is not None and traces[i - 1].track is not None and traces[i - 1].name == t.name
+        out.append(out[-1] if same else (out[-1] + 1 if out else 0))
+    return out
 
 
 def segment_trace(trace: Trace, fluents_at: FluentSource | None, params: IdentifyParams,
-                  name: str | None = None) -> TraceSegments:
-    """Algorithm 1 + segment features on one trace."""
+                  name: str | None = None) -> list[TraceSegments]:
+    """Algorithm 1 + segment features on one trace: one :class:`TraceSegments` per track (one
+    timeline over both arms, or one per arm where both act at once: ``params.segmentation.tracks``)."""
+    sig = trace.signature(allow_missing=True)
+    sp = params.segmentation
+    slots = track_slots(sig, sp.tracks, sp.track_speed_mps, sp.track_fraction, sp.cutoff_hz)
+    return [_segment_track(trace, sig, fluents_at, params, name, slot) for slot in slots]
+
+
+def _segment_track(trace: Trace, sig, fluents_at: FluentSource | None, params: IdentifyParams,
+                   name: str | None, slot: int | None) -> TraceSegments:
+    arm = None if slot is None else sig.arms[slot]
+    if arm is not None:
+        sig = arm_signature(sig, slot)
+        if fluents_at is not None:
+            fluents_at = ArmFluents(fluents_at, arm)
     spent = [0.0]
 
     def timed(t: float):
@@ -165,7 +196,6 @@ def segment_trace(trace: Trace, fluents_at: FluentSource | None, params: Identif
             spent[0] += _time.perf_counter() - t1
 
     t0 = _time.perf_counter()
-    sig = trace.signature(allow_missing=True)
     if fluents_at is not None and callable(getattr(fluents_at, "prefetch", None)):
         def prefetch(times):
             t1 = _time.perf_counter()
@@ -177,12 +207,17 @@ def segment_trace(trace: Trace, fluents_at: FluentSource | None, params: Identif
         timed.prefetch = prefetch  # type: ignore[attr-defined]
     seg = segment_signature(sig, timed if fluents_at is not None else None, params.segmentation)
     bounds = seg.bounds()
-    feats = segment_features(seg.time, seg.filtered, bounds, seg.fluents, seg.active, params.features,
+    fluents = seg.fluents
+    if isinstance(fluents_at, ArmFluents):  # f2 is the whole scene at a segment's start
+        fluents = [fluents_at.full[float(a)] for a, _ in bounds]
+    feats = segment_features(seg.time, seg.filtered, bounds, fluents, seg.active, params.features,
                              raw=sig.values, arms=sig.arms)
-    truth = tuple((s.start, s.end, s.action) for s in trace.segments) if trace.segments else None
+    truth = None
+    if trace.segments:
+        truth = tuple((s.start, s.end, s.action) for s in trace.segments if arm is None or s.arm == arm)
     total = _time.perf_counter() - t0
-    return TraceSegments(name or trace.source.path, seg, bounds, seg.fluents, feats, sig.arms,
-                         total - spent[0], truth, spent[0])
+    return TraceSegments(name or trace.source.path, seg, bounds, fluents, feats, sig.arms,
+                         total - spent[0], truth, spent[0], arm)
 
 
 def overlap_labels(bounds: Sequence[tuple[float, float]], truth: Sequence[tuple] | None) -> list[str | None]:
@@ -264,7 +299,7 @@ def identify_segments(traces: list[TraceSegments], params: IdentifyParams) -> Id
     t0 = _time.perf_counter()
     feats = SegmentFeatures.concatenate([t.features for t in traces])
     truth = [lab for t in traces for lab in overlap_labels(t.bounds, t.truth)]
-    execution = [i for i, t in enumerate(traces) for _ in t.bounds]
+    execution = [e for e, t in zip(executions(traces), traces) for _ in t.bounds]
     return _classify_all(params, traces, feats, truth, execution, t0)
 
 
@@ -302,7 +337,7 @@ def identify(traces: Sequence[Trace], sources: Sequence[FluentSource | None], pa
     names = list(names) if names is not None else [t.source.path for t in traces]
     out = []
     for i, (tr, src) in enumerate(zip(traces, sources)):
-        out.append(segment_trace(tr, src, params, names[i]))
+        out.extend(segment_trace(tr, src, params, names[i]))
         if on_trace:
             on_trace(i)
     return identify_segments(out, params)
@@ -329,7 +364,7 @@ def identify_authors(folders: Sequence[str], params: IdentifyParams | None = Non
     t0 = _time.perf_counter()
     feats = SegmentFeatures.concatenate([t.features for t in traces])
     truth = [s[2] for t in traces for s in t.truth]
-    execution = [i for i, t in enumerate(traces) for _ in t.bounds]
+    execution = [e for e, t in zip(executions(traces), traces) for _ in t.bounds]
     return _classify_all(params, traces, feats, truth, execution, t0)
 
 
@@ -338,15 +373,18 @@ def _arms_acting(acting: np.ndarray, arms: tuple[str, str]) -> list[str]:
 
 
 def result_json(ident: Identification, frames: str) -> dict[str, Any]:
-    """The ``result.json`` object (times in s; fluents holding at each segment's start)."""
+    """The ``result.json`` object (times in s; fluents holding at each segment's start). A segment of
+    a per-arm track (:mod:`ringseg.tracks`) has ``"arms": [that arm]`` and ``"track": that arm``."""
     segs = []
     i = 0
     for tr in ident.traces:
         for (a, b), fl, act in zip(tr.bounds, tr.fluents, tr.features.acting):
             row = {"recording": tr.name, "start": round(float(a), 6), "end": round(float(b), 6),
-                   "arms": _arms_acting(act, tr.arms), "action": ident.ours.labels[i],
+                   "arms": [tr.track] if tr.track else _arms_acting(act, tr.arms), "action": ident.ours.labels[i],
                    "distance": round(float(ident.ours.distance[i]), 6),
                    "fluents": None if fl is None else sorted(format_atom(x) for x in fl)}
+            if tr.track:
+                row["track"] = tr.track
             if ident.ours.groups is not None:
                 row["group"] = int(ident.ours.groups[i])
             segs.append(row)

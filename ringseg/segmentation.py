@@ -42,6 +42,8 @@ FluentSource = Callable[[float], "frozenset[tuple] | None"]
 PLACEMENTS: tuple[str, ...] = ("peak", "onset", "motion")
 #: How the spacing rule chooses among candidates closer than min_spacing_s (see SegmentationParams).
 SPACINGS: tuple[str, ...] = ("kept", "candidate", "strongest", "optimal")
+#: Which timelines a trace is segmented on (see SegmentationParams and :mod:`ringseg.tracks`).
+TRACKS: tuple[str, ...] = ("auto", "joint", "apart")
 
 #: Quaternion column blocks of the 16-feature signature.
 QUAT_BLOCKS: tuple[slice, slice] = (slice(3, 7), slice(11, 15))
@@ -99,6 +101,14 @@ class SegmentationParams:
             range over the trace is below this is idle (sensor noise only) and gives no peaks
             (paper: none). Dividing a near-constant feature by its max |value| would otherwise blow
             its noise up to full scale, and alpha * its own max would pick that noise.
+        tracks: ``"auto"`` (default), ``"joint"`` or ``"apart"`` (see :mod:`ringseg.tracks`):
+            ``"joint"`` is the paper's one timeline over the 16 features; ``"apart"`` segments each
+            arm on its own 8 features, its changepoints filtered by its own fluents; ``"auto"``
+            segments apart the traces where both tools move at once (paper: one timeline, silent on
+            its simultaneous execution).
+        track_speed_mps: for ``"auto"``, a tool moves when its low-passed speed exceeds this (m/s).
+        track_fraction: for ``"auto"``, a trace is segmented per arm when both tools move during
+            more than this fraction of the time either moves.
     """
 
     alpha: float = 0.20
@@ -116,6 +126,9 @@ class SegmentationParams:
     min_range_position_m: float = 0.002
     min_range_quaternion: float = 0.01
     min_range_jaw_rad: float = 0.02
+    tracks: str = "auto"
+    track_speed_mps: float = 0.01
+    track_fraction: float = 0.2
 
     def check(self) -> None:
         """Raise :class:`ParameterError` for a value outside its valid range (before any work)."""
@@ -142,6 +155,12 @@ class SegmentationParams:
             raise ParameterError("onset_height", f"expected 0 < h < 1, got {self.onset_height}")
         if self.spacing not in SPACINGS:
             raise ParameterError("spacing", f"expected one of {', '.join(SPACINGS)}, got {self.spacing!r}")
+        if self.tracks not in TRACKS:
+            raise ParameterError("tracks", f"expected one of {', '.join(TRACKS)}, got {self.tracks!r}")
+        if not self.track_speed_mps > 0:
+            raise ParameterError("track_speed_mps", f"expected a positive speed in m/s, got {self.track_speed_mps}")
+        if not 0.0 <= self.track_fraction < 1.0:
+            raise ParameterError("track_fraction", f"expected 0 <= f < 1, got {self.track_fraction}")
         for name in ("min_range_position_m", "min_range_quaternion", "min_range_jaw_rad"):
             if getattr(self, name) < 0:
                 raise ParameterError(name, f"expected >= 0, got {getattr(self, name)}")
@@ -215,7 +234,7 @@ def preprocess(time: np.ndarray, values: np.ndarray, params: SegmentationParams)
     if params.cutoff_hz >= fs / 2:
         raise ParameterError("cutoff_hz", f"{params.cutoff_hz} Hz is not below the Nyquist frequency "
                              f"{fs / 2:.2f} Hz of this trace")
-    sos = _butter(params.filter_order, params.cutoff_hz, round(fs, 6))
+    sos = lowpass_sos(params.filter_order, params.cutoff_hz, round(fs, 6))
     padlen = 3 * (2 * len(sos) + 1)
     if n <= max(padlen, params.savgol_window):
         raise ParameterError("signature", f"the trace has {n} samples; segmentation needs more than "
@@ -249,7 +268,8 @@ def second_derivative(time: np.ndarray, filtered: np.ndarray, params: Segmentati
 
 
 @lru_cache(maxsize=32)
-def _butter(order: int, cutoff_hz: float, fs: float) -> np.ndarray:
+def lowpass_sos(order: int, cutoff_hz: float, fs: float) -> np.ndarray:
+    """Butterworth low-pass in second-order sections: order, cut-off and sampling rate in Hz."""
     return butter(order, cutoff_hz, btype="low", fs=fs, output="sos")
 
 

@@ -69,5 +69,9 @@ def test_report_opens_offline_with_every_table_and_figure(demo_dir):
             "return Array.from(document.images).map(i => [i.className, i.complete && i.naturalWidth > 0]);")
         kinds = {c for c, ok in images if ok}
         assert {"signature", "confusion", "perception"} <= kinds
-        assert sum(1 for c, ok in images if c == "signature" and ok) == 4
+        tracks = json.loads((demo_dir / "result.json").read_text())["segments"]
+        per_arm = {r["recording"] for r in tracks if r.get("track")}
+        assert per_arm, "the simultaneous execution is segmented per arm"
+        # one signature per execution, two for one segmented per arm
+        assert sum(1 for c, ok in images if c == "signature" and ok) == 4 + len(per_arm)
         assert all(ok for _, ok in images)

@@ -100,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
     params = params_from_args(defaults.parse_args(["--frames", "twin"]))
     segmented = []
     for trace, src, name in progress(list(zip(inputs.traces, inputs.sources, inputs.names)), "segment"):
-        segmented.append(segment_trace(trace, src, params, name))
+        segmented.extend(segment_trace(trace, src, params, name))
     fluent_s = sum(s.fluent_seconds for s in segmented)
     timings["render + perceive frames (fluents)"] = fluent_s
     timings["segmentation + features"] = sum(s.seconds for s in segmented)
@@ -149,8 +149,9 @@ def run(args: argparse.Namespace) -> int:
     figures = []
     for seg in segmented:
         s = seg.segmentation
-        true_cps = sorted({round(g.start, 6) for g in (inputs.traces[inputs.names.index(seg.name)].segments or ())})
-        figures.append(ExecutionFigure(Path(seg.name).stem, s.time, s.filtered, s_names(seg),
+        true_cps = sorted({round(g[0], 6) for g in (seg.truth or ())})
+        title = Path(seg.name).stem + (f" ({seg.track} track)" if seg.track else "")
+        figures.append(ExecutionFigure(title, s.time, s.filtered, s_names(seg),
                                        true_cps, list(s.changepoints), list(s.removed_by_fluents),
                                        hrefs.get(seg.name, "")))
     ev = evaluations["prototype"]

@@ -11,7 +11,7 @@ def add_identification_arguments(p: argparse.ArgumentParser) -> None:
     """Options shared by ``identify`` and ``evaluate``."""
     from ringseg.classify import GROUP_DISTANCES, GROUPINGS
     from ringseg.pipeline import MODES, SEED_CHOICES
-    from ringseg.segmentation import PLACEMENTS, SPACINGS, SegmentationParams
+    from ringseg.segmentation import PLACEMENTS, SPACINGS, TRACKS, SegmentationParams
 
     p.add_argument("--mode", choices=MODES, default="prototype",
                    help="prototype: one labelled seed per action from the reference execution; "
@@ -45,6 +45,10 @@ def add_identification_arguments(p: argparse.ArgumentParser) -> None:
                         f"(default {d.placement})")
     p.add_argument("--onset-height", type=float, default=d.onset_height,
                    help=f"crossing height for --placement onset/motion, fraction of the peak (default {d.onset_height})")
+    p.add_argument("--tracks", choices=TRACKS, default=d.tracks,
+                   help="one timeline over both arms (joint, the paper), one per arm (apart), or per arm only where "
+                        f"both tools move at once for more than {100 * d.track_fraction:.0f} %% of the time either moves "
+                        f"(default {d.tracks})")
     p.add_argument("--split", default=None,
                    help="short/long handling: auto, seed, extent, otsu (durations), none, or a duration in s "
                         "(default: auto; none with --frames none); see docs/identification.md")
@@ -76,8 +80,7 @@ def params_from_args(args: argparse.Namespace, n_classes: int | None = None, has
             raise ParameterError("--split", f"expected auto, seed, extent, otsu, none or seconds, got {args.split!r}") from None
     seg = SegmentationParams(alpha=args.alpha, cutoff_hz=args.cutoff_hz, savgol_window=args.window,
                              min_spacing_s=args.min_spacing, spacing=args.spacing, penalty=args.penalty,
-                             placement=args.placement,
-                             onset_height=args.onset_height)
+                             placement=args.placement, onset_height=args.onset_height, tracks=args.tracks)
     kw = {}
     if n_classes is not None:  # a vocabulary other than ring transfer's six actions
         kw = {"n_clusters_long": n_classes, "n_clusters_short": 0}

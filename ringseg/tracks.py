@@ -1,0 +1,102 @@
+"""Segmentation tracks: one timeline over both arms (the paper) or one per arm when both act at once.
+
+Algorithm 1 cuts a trace at the union of the 16 features' changepoints, so when both PSMs work at
+the same time (Test C's ``simultaneous`` execution) one arm's grasp cuts through the other arm's
+move, and every segment holds two arms' actions but gets one label. With ``tracks="apart"`` each
+arm is segmented on its own 8 features, its changepoints filtered by its own fluents, and its
+segments are that arm's actions (``arms`` = that arm in ``result.json``); ``"auto"`` does so only
+for a trace in which both tools move at once for a large part of the time either moves.
+
+The test is kinematic and label-free: a tool *moves* at a sample when its low-passed Cartesian
+speed exceeds ``speed_mps``; the trace is bimanual when the time both move is more than
+``fraction`` of the time either moves. On the twin's 132 executions (test-a/b/c, seeds 0-11) the
+sequential ones score 0.00-0.11 at 0.01 m/s and the simultaneous ones 0.27-0.71.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from scipy.signal import sosfiltfilt
+
+from ringseg.fluents import atom_kind
+from ringseg.model import Signature
+from ringseg.segmentation import lowpass_sos
+
+#: Columns of a tool's position in each arm slot of the 16-feature signature.
+_POSITION = (slice(0, 3), slice(8, 11))
+
+
+def moving_together(time: np.ndarray, values: np.ndarray, speed_mps: float, cutoff_hz: float,
+                    filter_order: int = 2) -> float:
+    """The fraction of the time either tool moves during which both do (0 when neither moves).
+
+    Args:
+        time: (n,) seconds, strictly increasing.
+        values: (n, 16) signature in its own units (m for positions); NaN positions never move.
+        speed_mps: a tool moves when its low-passed speed exceeds this (m/s).
+        cutoff_hz: low-pass cut-off applied to the positions first (Hz).
+    """
+    time = np.asarray(time, dtype=float)
+    fs = 1.0 / float(np.median(np.diff(time)))
+    sos = lowpass_sos(filter_order, min(cutoff_hz, 0.45 * fs), round(fs, 6))
+    moving = []
+    for cols in _POSITION:
+        p = np.asarray(values, dtype=float)[:, cols]
+        if not np.isfinite(p).all():
+            moving.append(np.zeros(len(time), dtype=bool))
+            continue
+        p = sosfiltfilt(sos, p, axis=0)
+        moving.append(np.linalg.norm(np.gradient(p, time, axis=0), axis=1) > speed_mps)
+    either = int((moving[0] | moving[1]).sum())
+    return float((moving[0] & moving[1]).sum()) / either if either else 0.0
+
+
+def track_slots(signature: Signature, tracks: str, speed_mps: float, fraction: float,
+                cutoff_hz: float) -> list[int | None]:
+    """Which tracks to segment: ``[None]`` (one timeline over both arms) or ``[0, 1]`` (per arm slot)."""
+    if tracks == "joint":
+        return [None]
+    if tracks == "apart":
+        return [0, 1]
+    together = moving_together(signature.time, signature.values, speed_mps, cutoff_hz)
+    return [0, 1] if together > fraction else [None]
+
+
+def arm_signature(signature: Signature, slot: int) -> Signature:
+    """The signature with the other arm's 8 features held at their first value (idle: no changepoint,
+    zeros in f1, False in f3), so Algorithm 1 sees one arm only."""
+    values = np.array(signature.values, dtype=float, copy=True)
+    other = slice(8 * (1 - slot), 8 * (1 - slot) + 8)
+    values[:, other] = values[0, other]
+    return Signature(signature.time, values, signature.arms, signature.missing)
+
+
+def arm_atoms(atoms: Sequence[tuple] | frozenset | None, arm: str) -> frozenset | None:
+    """The fluents about ``arm`` alone; None stays None. ``on(ring, peg)`` names no arm and
+    ``reachable`` depends on where the other arm is (the nearer arm in y), so both are left out."""
+    if atoms is None:
+        return None
+    return frozenset(a for a in atoms if atom_kind(a) not in ("on", "reachable") and a[1] == arm)
+
+
+class ArmFluents:
+    """A fluent source seen by one arm's track: the wrapped source's fluents about ``arm`` only, for
+    the changepoint filter (the other arm's grasps must not keep this arm's changepoints).
+
+    ``full`` keeps every whole fluent set read, by time in s (a segment's f2 is the whole scene at
+    its start; a frame source need not be asked twice). ``prefetch`` is passed on to the wrapped
+    source when it has one."""
+
+    def __init__(self, source, arm: str):
+        self.source = source
+        self.arm = arm
+        self.full: dict[float, frozenset | None] = {}
+        if callable(getattr(source, "prefetch", None)):
+            self.prefetch = source.prefetch
+
+    def __call__(self, t: float) -> frozenset | None:
+        atoms = self.source(t)
+        self.full[float(t)] = None if atoms is None else frozenset(atoms)
+        return arm_atoms(atoms, self.arm)

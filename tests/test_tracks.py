@@ -1,0 +1,212 @@
+"""Per-arm segmentation tracks: the label-free bimanual test, each arm segmented on its own features
+and fluents, each track's truth and result rows, and one recording's tracks kept together."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from ringseg.errors import ParameterError
+from ringseg.model import ArmTrace, Segment, Signature, Trace
+from ringseg.pipeline import IdentifyParams, evaluate, executions, identify, result_json, segment_trace
+from ringseg.segmentation import SegmentationParams
+from ringseg.tracks import ArmFluents, arm_atoms, arm_signature, moving_together, track_slots
+
+RATE = 100.0
+DURATION = 13.0
+# each arm's moves (start s, end s, target xyz); PSM2's start 1.2 s after PSM1's: both move at once
+MOVES = {"PSM1": [(1.5, 4.5, (0.04, 0.03, 0.02)), (6.0, 9.0, (-0.03, 0.05, 0.05))],
+         "PSM2": [(2.7, 5.7, (0.02, -0.06, 0.03)), (7.2, 10.2, (-0.04, -0.01, 0.06))]}
+
+
+def smoothstep(x):
+    x = np.clip(x, 0.0, 1.0)
+    return x * x * (3 - 2 * x)
+
+
+def arm_path(t: np.ndarray, moves, start=(0.0, 0.0, 0.06), rng=None) -> np.ndarray:
+    pos = np.tile(np.asarray(start, dtype=float), (len(t), 1))
+    p = np.asarray(start, dtype=float)
+    for a, b, q in moves:
+        m = t >= a
+        pos[m] = p + (np.asarray(q) - p) * smoothstep((t[m] - a) / (b - a))[:, None]
+        p = np.asarray(q, dtype=float)
+    if rng is not None:
+        pos += rng.normal(0, 2e-5, pos.shape)
+    return pos
+
+
+def bimanual_trace(moves=MOVES, seed: int = 0):
+    """Both arms move (per ``moves``); each arm's fluent ``at(arm, ring, k)`` changes where its own
+    moves start and end. Returns (trace, fluents_at)."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(0.0, DURATION, 1.0 / RATE)
+    quat = np.tile([0.0, 0.0, 0.0, 1.0], (len(t), 1))
+    arms, segs = {}, []
+    for name, mv in moves.items():
+        arms[name] = ArmTrace(name, jaw=np.full(len(t), 0.8) + rng.normal(0, 1e-4, len(t)),
+                              position=arm_path(t, mv, rng=rng), orientation=quat.copy())
+        edges = [0.0] + [x for a, b, _ in mv for x in (a, b)] + [DURATION - 1.0 / RATE]
+        for k, (a, b) in enumerate(zip(edges[:-1], edges[1:])):
+            segs.append(Segment(a, b, name, "move_ring" if k % 2 else "release"))
+
+    def fluents_at(x: float):
+        atoms = {("on", "blue", "grey0")}
+        for name, mv in moves.items():
+            done = sum(e - 0.3 <= x for a, b, _ in mv for e in (a, b))  # changepoints come a little early
+            atoms.add(("at", name, "ring", f"r{done}"))
+            atoms.add(("reachable", name, "ring", "blue"))
+        return frozenset(atoms)
+
+    return Trace(time=t, arms=arms, segments=tuple(sorted(segs, key=lambda s: (s.start, s.arm)))), fluents_at
+
+
+def near(times, targets, tol: float = 0.45) -> bool:
+    return len(times) == len(targets) and all(abs(a - b) <= tol for a, b in zip(sorted(times), sorted(targets)))
+
+
+# ------------------------------------------------------------------------------------------ the test
+
+def test_moving_together_is_the_shared_fraction_of_motion():
+    t = np.arange(0.0, DURATION, 1.0 / RATE)
+    sig = lambda m1, m2: np.hstack([arm_path(t, m1), np.zeros((len(t), 5)), arm_path(t, m2, (0, -0.05, 0.06)),
+                                    np.zeros((len(t), 5))])
+    both = moving_together(t, sig(MOVES["PSM1"], MOVES["PSM1"]), 0.01, 1.5)
+    assert both > 0.95  # the same moves at the same times
+    alternating = moving_together(t, sig(MOVES["PSM1"][:1], [(6.0, 9.0, (0.02, -0.06, 0.03))]), 0.01, 1.5)
+    assert alternating == 0.0
+    overlapping = moving_together(t, sig(MOVES["PSM1"], MOVES["PSM2"]), 0.01, 1.5)
+    assert 0.3 < overlapping < 0.8  # PSM2 starts 1.2 s into each 3 s move of PSM1
+    still = np.hstack([np.zeros((len(t), 8)), np.full((len(t), 8), np.nan)])
+    assert moving_together(t, still, 0.01, 1.5) == 0.0
+
+
+def test_track_slots_follow_the_choice_and_the_test():
+    trace, _ = bimanual_trace()
+    sig = trace.signature()
+    assert track_slots(sig, "joint", 0.01, 0.2, 1.5) == [None]
+    assert track_slots(sig, "apart", 0.01, 0.2, 1.5) == [0, 1]
+    assert track_slots(sig, "auto", 0.01, 0.2, 1.5) == [0, 1]
+    assert track_slots(sig, "auto", 0.01, 0.95, 1.5) == [None]  # a stricter fraction: one timeline
+
+
+def test_arm_signature_holds_the_other_arm_still():
+    trace, _ = bimanual_trace()
+    sig = trace.signature()
+    one = arm_signature(sig, 0)
+    assert np.array_equal(one.values[:, :8], sig.values[:, :8])
+    assert np.ptp(one.values[:, 8:], axis=0).max() == 0.0
+    assert np.ptp(sig.values[:, 8:11], axis=0).max() > 0.03  # the input is not changed
+    assert isinstance(one, Signature) and one.arms == sig.arms
+
+
+def test_arm_atoms_keep_what_names_the_arm():
+    atoms = {("at", "PSM1", "ring", "red"), ("closed_gripper", "PSM2"), ("on", "red", "grey1"),
+             ("reachable", "PSM1", "peg", "grey1"), ("at_center", "PSM1")}
+    assert arm_atoms(atoms, "PSM1") == {("at", "PSM1", "ring", "red"), ("at_center", "PSM1")}
+    assert arm_atoms(atoms, "PSM2") == {("closed_gripper", "PSM2")}
+    assert arm_atoms(None, "PSM1") is None
+
+
+def test_arm_fluents_remember_the_whole_sets_and_pass_prefetch_on():
+    seen = []
+
+    class Source:
+        def __call__(self, t):
+            return frozenset({("closed_gripper", "PSM2"), ("at_center", "PSM1")})
+
+        def prefetch(self, times):
+            seen.extend(times)
+
+    src = ArmFluents(Source(), "PSM1")
+    assert src(2.0) == {("at_center", "PSM1")}
+    assert src.full[2.0] == {("closed_gripper", "PSM2"), ("at_center", "PSM1")}
+    src.prefetch([1.0, 2.0])
+    assert seen == [1.0, 2.0]
+    assert not hasattr(ArmFluents(lambda t: None, "PSM1"), "prefetch")
+
+
+def test_tracks_parameters_are_checked():
+    with pytest.raises(ParameterError, match="tracks"):
+        SegmentationParams(tracks="both").check()
+    with pytest.raises(ParameterError, match="track_fraction"):
+        SegmentationParams(track_fraction=1.0).check()
+    with pytest.raises(ParameterError, match="track_speed_mps"):
+        SegmentationParams(track_speed_mps=0.0).check()
+
+
+# ------------------------------------------------------------------------------- the segmentation
+
+def params(tracks: str) -> IdentifyParams:
+    return IdentifyParams(segmentation=SegmentationParams(tracks=tracks))
+
+
+def test_each_arm_is_cut_at_its_own_motions_only():
+    trace, src = bimanual_trace()
+    tracks = segment_trace(trace, src, params("auto"), "run")
+    assert [t.track for t in tracks] == ["PSM1", "PSM2"]
+    for tr in tracks:
+        ends = [x for a, b, _ in MOVES[tr.track] for x in (a, b)]
+        assert near(tr.segmentation.changepoints, ends), (tr.track, tr.segmentation.changepoints)
+        assert {s[2] for s in tr.truth} == {"move_ring", "release"}
+        assert len(tr.truth) == 5  # that arm's true segments only
+        slot = tr.arms.index(tr.track)
+        assert not tr.features.acting[:, 1 - slot].any() and tr.features.acting[:, slot].any()
+        # f2 is the whole scene at each segment's start: the other arm's fluents are there
+        assert all(any(a[1] != tr.track for a in fl if a[0] == "at") for fl in tr.fluents)
+    joint = segment_trace(trace, src, params("joint"), "run")
+    assert len(joint) == 1 and joint[0].track is None
+    assert len(joint[0].truth) == 10
+    cps = joint[0].segmentation.changepoints
+    assert len(cps) < 8  # the union of both arms' 8 motion ends, thinned by the 1 s spacing
+    assert all(abs(c - min([x for m in MOVES.values() for a, b, _ in m for x in (a, b)],
+                           key=lambda x: abs(x - c))) <= 0.45 for c in cps)
+
+
+def test_an_arm_track_is_filtered_by_that_arms_fluents_only():
+    trace, src = bimanual_trace()
+
+    def frozen_psm1(x: float):  # PSM1's own fluents stop changing after 7.5 s; PSM2's go on
+        now, then = src(x), src(min(x, 7.5))
+        return frozenset({a for a in now if a[1] != "PSM1"} | {a for a in then if a[1] == "PSM1"})
+
+    psm1 = segment_trace(trace, frozen_psm1, params("apart"), "run")[0]
+    assert psm1.track == "PSM1"
+    assert near(psm1.segmentation.removed_by_fluents, [9.0])  # the whole set changed there (PSM2 moved)
+    assert near(psm1.segmentation.changepoints, [1.5, 4.5, 6.0])
+
+
+def test_tracks_of_one_recording_are_one_execution_in_identification_and_results():
+    both, src = bimanual_trace()
+    one_arm = {"PSM1": MOVES["PSM1"], "PSM2": []}
+    seq, src2 = bimanual_trace(one_arm, seed=1)
+    ident = identify([seq, both, seq], [src2, src, src2], params("auto"), ["a", "b", "c"])
+    assert [t.track for t in ident.traces] == [None, "PSM1", "PSM2", None]
+    assert executions(ident.traces) == [0, 1, 1, 2]
+    assert len(ident.per_trace_ms()) == 3
+    res = result_json(ident, "truth")
+    rows_b = [r for r in res["segments"] if r["recording"] == "b"]
+    assert {tuple(r["arms"]) for r in rows_b} == {("PSM1",), ("PSM2",)}
+    assert all(r["track"] == r["arms"][0] for r in rows_b)
+    assert not any("track" in r for r in res["segments"] if r["recording"] != "b")
+    assert sum(r["arms"] == ["PSM2"] for r in rows_b) == len(ident.traces[2].bounds)
+    ev = evaluate(ident)
+    assert ev["segments"]["true"] == len(seq.segments) * 2 + len(both.segments)
+    # each arm's segments are matched to that arm's truth: PSM2's moves are covered by PSM2's track
+    assert ev["matching_score"]["move_ring"] > 90.0
+    joint = evaluate(identify([seq, both, seq], [src2, src, src2], params("joint"), ["a", "b", "c"]))
+    assert joint["matching_score"]["move_ring"] < ev["matching_score"]["move_ring"]
+
+
+def test_tracks_default_is_auto_and_the_cli_offers_the_choice():
+    import argparse
+
+    from ringseg.cli.identify import add_identification_arguments, params_from_args
+
+    assert SegmentationParams().tracks == "auto"
+    ap = argparse.ArgumentParser()
+    add_identification_arguments(ap)
+    assert params_from_args(ap.parse_args(["--tracks", "joint"])).segmentation.tracks == "joint"
+    assert replace(params("apart"), mode="unsupervised").segmentation.tracks == "apart"
