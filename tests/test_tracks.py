@@ -210,3 +210,25 @@ def test_tracks_default_is_auto_and_the_cli_offers_the_choice():
     add_identification_arguments(ap)
     assert params_from_args(ap.parse_args(["--tracks", "joint"])).segmentation.tracks == "joint"
     assert replace(params("apart"), mode="unsupervised").segmentation.tracks == "apart"
+
+
+def test_identify_command_segments_a_bimanual_bag_per_arm(tmp_path, capsys):
+    import json
+
+    from ringseg.cli import main
+    from ringseg.io import write_recording
+
+    trace, _ = bimanual_trace()
+    bag = write_recording(trace, tmp_path / "both.bag")
+    out = tmp_path / "result.json"
+    assert main(["identify", str(bag), "--mode", "unsupervised", "--out", str(out)]) == 0
+    said = capsys.readouterr().out
+    assert "in 1 recording(s)" in said and "segmented per arm" in said
+    rows = json.loads(out.read_text())["segments"]
+    assert {r["track"] for r in rows} == {"PSM1", "PSM2"}
+    for arm in ("PSM1", "PSM2"):  # each arm's segments tile the recording
+        mine = sorted((r["start"], r["end"]) for r in rows if r["track"] == arm)
+        assert mine[0][0] == pytest.approx(0.0) and mine[-1][1] == pytest.approx(trace.time[-1])
+        assert all(b == pytest.approx(c) for (_, b), (c, _) in zip(mine[:-1], mine[1:]))
+    assert main(["identify", str(bag), "--mode", "unsupervised", "--tracks", "joint", "--out", str(out)]) == 0
+    assert not any("track" in r for r in json.loads(out.read_text())["segments"])

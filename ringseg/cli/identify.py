@@ -100,7 +100,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from ringseg.atomic import write_json
     from ringseg.cli.frames import load_inputs
-    from ringseg.pipeline import identify, identify_authors, result_json
+    from ringseg.pipeline import executions, identify, identify_authors, result_json
     from ringseg.progress import progress
 
     params = params_from_args(args)
@@ -113,7 +113,10 @@ def run(args: argparse.Namespace) -> int:
     out = result_json(ident, args.frames)
     write_json(args.out, out)
     n = len(out["segments"])
-    print(f"{n} segments in {len(ident.traces)} recording(s), mode {params.mode}, frames {args.frames} -> {args.out}")
+    n_rec = executions(ident.traces)[-1] + 1
+    apart = sorted({t.name for t in ident.traces if t.track})
+    print(f"{n} segments in {n_rec} recording(s), mode {params.mode}, frames {args.frames} -> {args.out}"
+          + (f"; segmented per arm (both arms at once): {', '.join(apart)}" if apart else ""))
     if params.mode == "prototype":
         print("note: " + out["labels_used"])
     return 0
