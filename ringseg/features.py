@@ -190,24 +190,27 @@ def changed_features(start: np.ndarray, end: np.ndarray, trace_range: np.ndarray
     return changed
 
 
-def arm_order(moving: np.ndarray) -> tuple[int, int]:
-    """Slot order for arm invariance: slot 2 first when only slot 2 moves, else (0, 1)."""
+def arm_order(moving: np.ndarray, lead: int | None = None) -> tuple[int, int]:
+    """Slot order for arm invariance: slot 2 first when only slot 2 moves, else (0, 1); with
+    ``lead`` (a per-arm track's slot) that slot first whatever moves."""
+    if lead is not None:
+        return (0, 1) if lead == 0 else (1, 0)
     return (1, 0) if (not moving[0] and moving[1]) else (0, 1)
 
 
-def arrange_f1(coef: np.ndarray, moving: np.ndarray) -> np.ndarray:
-    """(16, d+1) coefficients -> f1: idle arms zeroed, the moving arm first; flattened."""
+def arrange_f1(coef: np.ndarray, moving: np.ndarray, lead: int | None = None) -> np.ndarray:
+    """(16, d+1) coefficients -> f1: idle arms zeroed, the moving arm (or ``lead``) first; flattened."""
     coef = np.array(coef, dtype=float, copy=True).reshape(2, ARM_WIDTH, -1)
     for a in (0, 1):
         if not moving[a]:
             coef[a] = 0.0
-    return coef[list(arm_order(moving))].reshape(-1)
+    return coef[list(arm_order(moving, lead))].reshape(-1)
 
 
-def arrange_f3(changed: np.ndarray, moving: np.ndarray) -> np.ndarray:
+def arrange_f3(changed: np.ndarray, moving: np.ndarray, lead: int | None = None) -> np.ndarray:
     """(16,) f3 in the same arm order as f1."""
     c = np.asarray(changed, dtype=bool).reshape(2, ARM_WIDTH)
-    return c[list(arm_order(moving))].reshape(-1)
+    return c[list(arm_order(moving, lead))].reshape(-1)
 
 
 def f2_from_atoms(atoms: Iterable[tuple] | None, slots: Sequence[str] | None = None) -> np.ndarray:
@@ -238,7 +241,7 @@ def f2_from_atoms(atoms: Iterable[tuple] | None, slots: Sequence[str] | None = N
 def segment_features(time: np.ndarray, filtered: np.ndarray, bounds: Sequence[tuple[float, float]],
                      fluents: Sequence[Iterable[tuple] | None], active: np.ndarray | None = None,
                      params: FeatureParams | None = None, raw: np.ndarray | None = None,
-                     arms: tuple[str, str] = ("PSM1", "PSM2")) -> SegmentFeatures:
+                     arms: tuple[str, str] = ("PSM1", "PSM2"), lead: int | None = None) -> SegmentFeatures:
     """Features of the segments ``bounds`` (seconds) of one trace.
 
     Args:
@@ -249,6 +252,8 @@ def segment_features(time: np.ndarray, filtered: np.ndarray, bounds: Sequence[tu
         active: (16,) non-idle features, or None for all.
         raw: (n, 16) the signature in its own units (m), for ``extent``; None leaves it NaN.
         arms: the arm names of the signature's two slots (for ``f2_slots="acting"``).
+        lead: the slot put first in f1, f2 and f3 of every segment (a per-arm track's arm, see
+            :mod:`ringseg.tracks`); None: the moving arm (arm invariance).
     """
     params = params or FeatureParams()
     params.check()
@@ -277,10 +282,10 @@ def segment_features(time: np.ndarray, filtered: np.ndarray, bounds: Sequence[tu
     f1 = np.empty((len(b), N_FEATURES * (params.degree + 1)))
     f3 = np.empty((len(b), N_FEATURES), dtype=bool)
     for k in range(len(b)):
-        f1[k] = arrange_f1(coefs[k], moving[k])
-        f3[k] = arrange_f3(changed[k], moving[k])
+        f1[k] = arrange_f1(coefs[k], moving[k], lead)
+        f3[k] = arrange_f3(changed[k], moving[k], lead)
     if params.f2_slots == "acting":
-        order = [arms[::-1] if arm_order(m) == (1, 0) else arms for m in moving]
+        order = [arms[::-1] if arm_order(m, lead) == (1, 0) else arms for m in moving]
         f2 = np.array([f2_from_atoms(fl, o) for fl, o in zip(fluents, order)])
     else:
         f2 = np.array([f2_from_atoms(fl) for fl in fluents])

@@ -207,11 +207,9 @@ def _segment_track(trace: Trace, sig, fluents_at: FluentSource | None, params: I
         timed.prefetch = prefetch  # type: ignore[attr-defined]
     seg = segment_signature(sig, timed if fluents_at is not None else None, params.segmentation)
     bounds = seg.bounds()
-    fluents = seg.fluents
-    if isinstance(fluents_at, ArmFluents):  # f2 is the whole scene at a segment's start
-        fluents = [fluents_at.full[float(a)] for a, _ in bounds]
+    fluents = seg.fluents  # a track's: its arm's fluents only (ringseg.tracks)
     feats = segment_features(seg.time, seg.filtered, bounds, fluents, seg.active, params.features,
-                             raw=sig.values, arms=sig.arms)
+                             raw=sig.values, arms=sig.arms, lead=slot)
     truth = None
     if trace.segments:
         truth = tuple((s.start, s.end, s.action) for s in trace.segments if arm is None or s.arm == arm)

@@ -3,8 +3,8 @@
 Algorithm 1 cuts a trace at the union of the 16 features' changepoints, so when both PSMs work at
 the same time (Test C's ``simultaneous`` execution) one arm's grasp cuts through the other arm's
 move, and every segment holds two arms' actions but gets one label. With ``tracks="apart"`` each
-arm is segmented on its own 8 features, its changepoints filtered by its own fluents, and its
-segments are that arm's actions (``arms`` = that arm in ``result.json``); ``"auto"`` does so only
+arm is segmented on its own 8 features, its changepoints filtered by its own fluents (which are
+also its segments' f2), and its segments are that arm's actions (``arms`` = that arm in ``result.json``); ``"auto"`` does so only
 for a trace in which both tools move at once for a large part of the time either moves.
 
 The test is kinematic and label-free: a tool *moves* at a sample when its low-passed Cartesian
@@ -82,21 +82,16 @@ def arm_atoms(atoms: Sequence[tuple] | frozenset | None, arm: str) -> frozenset 
 
 
 class ArmFluents:
-    """A fluent source seen by one arm's track: the wrapped source's fluents about ``arm`` only, for
-    the changepoint filter (the other arm's grasps must not keep this arm's changepoints).
-
-    ``full`` keeps every whole fluent set read, by time in s (a segment's f2 is the whole scene at
-    its start; a frame source need not be asked twice). ``prefetch`` is passed on to the wrapped
-    source when it has one."""
+    """A fluent source seen by one arm's track: the wrapped source's fluents about ``arm`` only
+    (:func:`arm_atoms`), for the changepoint filter (the other arm's grasps must not keep this arm's
+    changepoints) and for the track's f2 (the other arm acts on its own: its state says nothing of
+    this arm's action). ``prefetch`` is passed on to the wrapped source when it has one."""
 
     def __init__(self, source, arm: str):
         self.source = source
         self.arm = arm
-        self.full: dict[float, frozenset | None] = {}
         if callable(getattr(source, "prefetch", None)):
             self.prefetch = source.prefetch
 
     def __call__(self, t: float) -> frozenset | None:
-        atoms = self.source(t)
-        self.full[float(t)] = None if atoms is None else frozenset(atoms)
-        return arm_atoms(atoms, self.arm)
+        return arm_atoms(self.source(t), self.arm)

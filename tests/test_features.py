@@ -35,6 +35,13 @@ def test_arm_invariance_only_slot_two_moves():
     assert np.array_equal(f[:8], coef[:8]) and np.all(f[8:] == 0)
     f = arrange_f1(coef, np.array([True, True])).reshape(16, 6)
     assert np.array_equal(f, coef)
+    # a per-arm track's slot leads whatever moves: PSM2's track keeps PSM2 first, idle or both moving
+    f = arrange_f1(coef, np.array([False, False]), lead=1).reshape(16, 6)
+    assert np.all(f == 0)
+    f = arrange_f1(coef, np.array([True, True]), lead=1).reshape(16, 6)
+    assert np.array_equal(f[:8], coef[8:]) and np.array_equal(f[8:], coef[:8])
+    f = arrange_f1(coef, np.array([False, True]), lead=0).reshape(16, 6)
+    assert np.all(f[:8] == 0) and np.array_equal(f[8:], coef[8:])
 
 
 def test_f2_counts_arms_ignores_colours_and_reachable():

@@ -110,7 +110,7 @@ def test_arm_atoms_keep_what_names_the_arm():
     assert arm_atoms(None, "PSM1") is None
 
 
-def test_arm_fluents_remember_the_whole_sets_and_pass_prefetch_on():
+def test_arm_fluents_keep_the_arms_own_and_pass_prefetch_on():
     seen = []
 
     class Source:
@@ -122,7 +122,6 @@ def test_arm_fluents_remember_the_whole_sets_and_pass_prefetch_on():
 
     src = ArmFluents(Source(), "PSM1")
     assert src(2.0) == {("at_center", "PSM1")}
-    assert src.full[2.0] == {("closed_gripper", "PSM2"), ("at_center", "PSM1")}
     src.prefetch([1.0, 2.0])
     assert seen == [1.0, 2.0]
     assert not hasattr(ArmFluents(lambda t: None, "PSM1"), "prefetch")
@@ -154,8 +153,12 @@ def test_each_arm_is_cut_at_its_own_motions_only():
         assert len(tr.truth) == 5  # that arm's true segments only
         slot = tr.arms.index(tr.track)
         assert not tr.features.acting[:, 1 - slot].any() and tr.features.acting[:, slot].any()
-        # f2 is the whole scene at each segment's start: the other arm's fluents are there
-        assert all(any(a[1] != tr.track for a in fl if a[0] == "at") for fl in tr.fluents)
+        # a track's fluents (its f2) are its arm's own
+        assert all(fl and {a[1] for a in fl} == {tr.track} for fl in tr.fluents)
+        f2 = tr.features.f2.reshape(-1, 6, 2)  # the track's arm leads every segment, moving or not
+        assert f2[:, :, 0].any(axis=1).all() and not f2[:, :, 1].any()
+        assert not tr.features.f3.reshape(-1, 2, 8)[:, 1].any()
+        assert not tr.features.f1.reshape(-1, 2, 48)[:, 1].any()
     joint = segment_trace(trace, src, params("joint"), "run")
     assert len(joint) == 1 and joint[0].track is None
     assert len(joint[0].truth) == 10
