@@ -207,7 +207,9 @@ def _segment_track(trace: Trace, sig, fluents_at: FluentSource | None, params: I
         timed.prefetch = prefetch  # type: ignore[attr-defined]
     seg = segment_signature(sig, timed if fluents_at is not None else None, params.segmentation)
     bounds = seg.bounds()
-    fluents = seg.fluents  # a track's: its arm's fluents only (ringseg.tracks)
+    fluents = seg.fluents
+    if isinstance(fluents_at, ArmFluents):  # a track's f2: its arm's fluents and the rings on pegs
+        fluents = [fluents_at.features_atoms(a) for a, _ in bounds]
     feats = segment_features(seg.time, seg.filtered, bounds, fluents, seg.active, params.features,
                              raw=sig.values, arms=sig.arms, lead=slot)
     truth = None

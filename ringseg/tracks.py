@@ -3,9 +3,10 @@
 Algorithm 1 cuts a trace at the union of the 16 features' changepoints, so when both PSMs work at
 the same time (Test C's ``simultaneous`` execution) one arm's grasp cuts through the other arm's
 move, and every segment holds two arms' actions but gets one label. With ``tracks="apart"`` each
-arm is segmented on its own 8 features, its changepoints filtered by its own fluents (which are
-also its segments' f2), and its segments are that arm's actions (``arms`` = that arm in ``result.json``); ``"auto"`` does so only
-for a trace in which both tools move at once for a large part of the time either moves.
+arm is segmented on its own 8 features, its changepoints filtered by its own fluents (its segments'
+f2: those and the rings on pegs), and its segments are that arm's actions (``arms`` = that arm in
+``result.json``); ``"auto"`` does so only for a trace in which both tools move at once for a large
+part of the time either moves.
 
 The test is kinematic and label-free: a tool *moves* at a sample when its low-passed Cartesian
 speed exceeds ``speed_mps``; the trace is bimanual when the time both move is more than
@@ -82,16 +83,30 @@ def arm_atoms(atoms: Sequence[tuple] | frozenset | None, arm: str) -> frozenset 
 
 
 class ArmFluents:
-    """A fluent source seen by one arm's track: the wrapped source's fluents about ``arm`` only
-    (:func:`arm_atoms`), for the changepoint filter (the other arm's grasps must not keep this arm's
-    changepoints) and for the track's f2 (the other arm acts on its own: its state says nothing of
-    this arm's action). ``prefetch`` is passed on to the wrapped source when it has one."""
+    """A fluent source seen by one arm's track.
+
+    Called, it gives the wrapped source's fluents about ``arm`` only (:func:`arm_atoms`), for the
+    changepoint filter: the other arm's grasps, and the rings it places, must not keep this arm's
+    changepoints. :meth:`features_atoms` gives a segment's f2 atoms: the arm's own fluents (the other
+    arm acts on its own, its state says nothing of this arm's action) and the scene's ``on(ring, peg)``
+    (f2 counts rings on pegs in every segment, so a track's segments compare with one timeline's).
+    ``prefetch`` is passed on to the wrapped source when it has one."""
 
     def __init__(self, source, arm: str):
         self.source = source
         self.arm = arm
+        self._read: dict[float, frozenset | None] = {}
         if callable(getattr(source, "prefetch", None)):
             self.prefetch = source.prefetch
 
     def __call__(self, t: float) -> frozenset | None:
-        return arm_atoms(self.source(t), self.arm)
+        atoms = self.source(t)
+        self._read[float(t)] = None if atoms is None else frozenset(atoms)
+        return arm_atoms(atoms, self.arm)
+
+    def features_atoms(self, t: float) -> frozenset | None:
+        """The f2 atoms at ``t`` s, a time already read (a segment's start); None without a frame."""
+        atoms = self._read[float(t)]
+        if atoms is None:
+            return None
+        return arm_atoms(atoms, self.arm) | {a for a in atoms if atom_kind(a) == "on"}

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from ringseg.errors import ParameterError
+from ringseg.features import F2_KINDS
 from ringseg.model import ArmTrace, Segment, Signature, Trace
 from ringseg.pipeline import IdentifyParams, evaluate, executions, identify, result_json, segment_trace
 from ringseg.segmentation import SegmentationParams
@@ -122,6 +123,10 @@ def test_arm_fluents_keep_the_arms_own_and_pass_prefetch_on():
 
     src = ArmFluents(Source(), "PSM1")
     assert src(2.0) == {("at_center", "PSM1")}
+    assert src.features_atoms(2.0) == {("at_center", "PSM1")}
+    ring = ArmFluents(lambda t: frozenset({("on", "red", "grey1"), ("in_hand", "PSM2", "ring", "blue")}), "PSM1")
+    assert ring(1.0) == frozenset() and ring.features_atoms(1.0) == {("on", "red", "grey1")}
+    assert ArmFluents(lambda t: None, "PSM1")(1.0) is None
     src.prefetch([1.0, 2.0])
     assert seen == [1.0, 2.0]
     assert not hasattr(ArmFluents(lambda t: None, "PSM1"), "prefetch")
@@ -153,10 +158,11 @@ def test_each_arm_is_cut_at_its_own_motions_only():
         assert len(tr.truth) == 5  # that arm's true segments only
         slot = tr.arms.index(tr.track)
         assert not tr.features.acting[:, 1 - slot].any() and tr.features.acting[:, slot].any()
-        # a track's fluents (its f2) are its arm's own
-        assert all(fl and {a[1] for a in fl} == {tr.track} for fl in tr.fluents)
+        # a track's fluents (its f2) are its arm's own and the rings on pegs
+        assert all(fl and {a[1] for a in fl if a[0] != "on"} == {tr.track} for fl in tr.fluents)
+        assert all(("on", "blue", "grey0") in fl for fl in tr.fluents)
         f2 = tr.features.f2.reshape(-1, 6, 2)  # the track's arm leads every segment, moving or not
-        assert f2[:, :, 0].any(axis=1).all() and not f2[:, :, 1].any()
+        assert f2[:, :, 0].any(axis=1).all() and not np.delete(f2, F2_KINDS.index("on"), axis=1)[:, :, 1].any()
         assert not tr.features.f3.reshape(-1, 2, 8)[:, 1].any()
         assert not tr.features.f1.reshape(-1, 2, 48)[:, 1].any()
     joint = segment_trace(trace, src, params("joint"), "run")
