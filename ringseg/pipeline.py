@@ -213,8 +213,9 @@ def _segment_track(trace: Trace, sig, fluents_at: FluentSource | None, params: I
     feats = segment_features(seg.time, seg.filtered, bounds, fluents, seg.active, params.features,
                              raw=sig.values, arms=sig.arms, lead=slot)
     truth = None
-    if trace.segments:
-        truth = tuple((s.start, s.end, s.action) for s in trace.segments if arm is None or s.arm == arm)
+    if trace.segments:  # a track's: its arm's, and those of no single arm of the pair (JIGSAWS "both")
+        truth = tuple((s.start, s.end, s.action) for s in trace.segments
+                      if arm is None or s.arm == arm or s.arm not in sig.arms)
     total = _time.perf_counter() - t0
     return TraceSegments(name or trace.source.path, seg, bounds, fluents, feats, sig.arms,
                          total - spent[0], truth, spent[0], arm)

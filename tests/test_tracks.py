@@ -241,3 +241,37 @@ def test_identify_command_segments_a_bimanual_bag_per_arm(tmp_path, capsys):
         assert all(b == pytest.approx(c) for (_, b), (c, _) in zip(mine[:-1], mine[1:]))
     assert main(["identify", str(bag), "--mode", "unsupervised", "--tracks", "joint", "--out", str(out)]) == 0
     assert not any("track" in r for r in json.loads(out.read_text())["segments"])
+
+
+def test_actions_of_both_arms_are_each_tracks_truth():
+    trace, src = bimanual_trace()
+    both = tuple(Segment(s.start, s.end, "both", s.action) for s in trace.segments if s.arm == "PSM1")
+    trace = replace(trace, segments=both)
+    tracks = segment_trace(trace, src, params("apart"), "run")
+    assert [len(t.truth) for t in tracks] == [5, 5]
+
+
+def test_jigsaws_trials_stay_one_timeline_by_default(tmp_path, shared):
+    import argparse
+    import json
+
+    from ringseg.cli import main
+    from ringseg.cli.identify import add_identification_arguments, params_from_args
+
+    ap = argparse.ArgumentParser()
+    add_identification_arguments(ap)
+    assert params_from_args(ap.parse_args([]), bimanual_labels=True).segmentation.tracks == "joint"
+    assert params_from_args(ap.parse_args(["--tracks", "apart"]), bimanual_labels=True).segmentation.tracks == "apart"
+    assert params_from_args(ap.parse_args([])).segmentation.tracks == "auto"
+
+    task = shared("jigsaws", "Knot_Tying")
+    out = tmp_path / "result.json"
+    assert main(["identify", str(task), "--frames", "none", "--mode", "unsupervised", "--out", str(out)]) == 0
+    rows = json.loads(out.read_text())["segments"]
+    assert rows and not any("track" in r for r in rows)  # gestures are both hands'
+    assert main(["identify", str(task), "--frames", "none", "--mode", "unsupervised", "--tracks", "auto",
+                 "--out", str(out)]) == 0
+    assert any("track" in r for r in json.loads(out.read_text())["segments"])  # though both hands move at once
+    assert main(["evaluate", str(task), "--frames", "none", "--tracks", "apart", "--json", str(tmp_path / "e.json")]) == 0
+    ev = json.loads((tmp_path / "e.json").read_text())
+    assert ev["segments"]["true"] == 2 * 355  # every gesture is each hand's track's truth

@@ -38,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
         n_classes = None
         if inputs.kind == "jigsaws":
             n_classes = len(class_list([s.action for t in inputs.traces for s in (t.segments or ())]))
-        params = params_from_args(args, n_classes)
+        params = params_from_args(args, n_classes, bimanual_labels=inputs.kind == "jigsaws")
         unlabelled = [n for t, n in zip(inputs.traces, inputs.names) if not t.segments]
         if len(unlabelled) == len(inputs.traces):
             raise ParameterError(unlabelled[0], "evaluation needs true labels (a .labels.json beside each "

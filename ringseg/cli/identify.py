@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from ringseg.errors import ParameterError
 
@@ -45,23 +46,26 @@ def add_identification_arguments(p: argparse.ArgumentParser) -> None:
                         f"(default {d.placement})")
     p.add_argument("--onset-height", type=float, default=d.onset_height,
                    help=f"crossing height for --placement onset/motion, fraction of the peak (default {d.onset_height})")
-    p.add_argument("--tracks", choices=TRACKS, default=d.tracks,
+    p.add_argument("--tracks", choices=TRACKS, default=None,
                    help="one timeline over both arms (joint, the paper), one per arm (apart), or per arm only where "
                         f"both tools move at once for more than {100 * d.track_fraction:.0f} %% of the time either moves "
-                        f"(default {d.tracks})")
+                        f"(default {d.tracks}; joint for JIGSAWS, whose gestures are labelled for both hands together)")
     p.add_argument("--split", default=None,
                    help="short/long handling: auto, seed, extent, otsu (durations), none, or a duration in s "
                         "(default: auto; none with --frames none); see docs/identification.md")
     p.add_argument("--f3-tolerance", type=float, default=0.05, help="f3 change tolerance, fraction of range")
 
 
-def params_from_args(args: argparse.Namespace, n_classes: int | None = None, has_fluents: bool | None = None):
+def params_from_args(args: argparse.Namespace, n_classes: int | None = None, has_fluents: bool | None = None,
+                     bimanual_labels: bool = False):
     """:class:`ringseg.pipeline.IdentifyParams` from the command line.
 
     ``has_fluents``: whether the inputs carry fluents (default: ``--frames`` is not ``none``); the
     default split is ``auto`` with fluents and ``none`` without (short segments would be compared
     on f3 alone), and unsupervised mode groups on [f2, f3] with fluents, on the mixed distance
-    without (JIGSAWS Knot_Tying: F1 22.07 on f3 alone, 26.39 mixed)."""
+    without (JIGSAWS Knot_Tying: F1 22.07 on f3 alone, 26.39 mixed). ``bimanual_labels``: the
+    inputs' actions belong to both arms together (JIGSAWS gestures), so the default tracks are
+    ``joint`` (a per-arm track would have no action of its own)."""
     from ringseg.features import FeatureParams
     from ringseg.pipeline import IdentifyParams
     from ringseg.segmentation import SegmentationParams
@@ -80,7 +84,8 @@ def params_from_args(args: argparse.Namespace, n_classes: int | None = None, has
             raise ParameterError("--split", f"expected auto, seed, extent, otsu, none or seconds, got {args.split!r}") from None
     seg = SegmentationParams(alpha=args.alpha, cutoff_hz=args.cutoff_hz, savgol_window=args.window,
                              min_spacing_s=args.min_spacing, spacing=args.spacing, penalty=args.penalty,
-                             placement=args.placement, onset_height=args.onset_height, tracks=args.tracks)
+                             placement=args.placement, onset_height=args.onset_height,
+                             tracks=args.tracks or ("joint" if bimanual_labels else SegmentationParams().tracks))
     kw = {}
     if n_classes is not None:  # a vocabulary other than ring transfer's six actions
         kw = {"n_clusters_long": n_classes, "n_clusters_short": 0}
@@ -99,11 +104,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ringseg.atomic import write_json
-    from ringseg.cli.frames import load_inputs
+    from ringseg.cli.frames import input_kind, load_inputs
     from ringseg.pipeline import executions, identify, identify_authors, result_json
     from ringseg.progress import progress
 
-    params = params_from_args(args)
+    params = params_from_args(args, bimanual_labels=input_kind(Path(args.recordings[0])) == "jigsaws")
     inputs = load_inputs(args.recordings, args.frames)
     if inputs.kind == "authors":
         ident = identify_authors([str(f) for f in inputs.folders], params_from_args(args, has_fluents=True))
