@@ -34,8 +34,8 @@ class ExecutionFigure:
     Attributes:
         name: execution name (escaped when shown).
         time: (n,) seconds.
-        signature: (n, 16) filtered, normalised kinematic signature.
-        feature_names: 16 names.
+        signature: (n, k) filtered, normalised kinematic signature (16 columns; 8 for one arm's track).
+        feature_names: a name per column (16; 8 for one arm's track).
         true_changepoints: seconds, from the labels.
         found_changepoints: seconds, kept by the fluent filter.
         filtered_changepoints: seconds, candidates dropped by the fluent filter.
@@ -97,7 +97,7 @@ def _plt():
 
 
 def signature_figure(ex: ExecutionFigure) -> str:
-    """PNG data URL: the 16 features over time with true (blue), found (red) and filtered (red dashed) changepoints."""
+    """PNG data URL: the features over time with true (blue), found (red) and filtered (red dashed) changepoints."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(11, 3.6))
     finite = np.isfinite(ex.signature).any(axis=0)

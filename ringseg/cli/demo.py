@@ -151,7 +151,8 @@ def run(args: argparse.Namespace) -> int:
         s = seg.segmentation
         true_cps = sorted({round(g[0], 6) for g in (seg.truth or ())})
         title = Path(seg.name).stem + (f" ({seg.track} track)" if seg.track else "")
-        figures.append(ExecutionFigure(title, s.time, s.filtered, s_names(seg),
+        cols = slice(None) if not seg.track else slice(8 * seg.arms.index(seg.track), 8 * seg.arms.index(seg.track) + 8)
+        figures.append(ExecutionFigure(title, s.time, s.filtered[:, cols], s_names(seg)[cols],
                                        true_cps, list(s.changepoints), list(s.removed_by_fluents),
                                        hrefs.get(seg.name, "")))
     ev = evaluations["prototype"]
