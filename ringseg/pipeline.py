@@ -107,7 +107,8 @@ class TraceSegments:
     """One track of a trace: its segmentation and segment features.
 
     ``track``: None for the paper's one timeline over both arms, or the arm a per-arm track
-    segments (see :mod:`ringseg.tracks`; ``truth`` then holds that arm's true segments only).
+    segments (see :mod:`ringseg.tracks`; ``truth`` then holds that arm's true segments, and those
+    of no single arm of the pair, such as JIGSAWS's gestures of both hands).
     ``seconds``: segmentation + features, excluding the fluent source (rendering, perception);
     ``fluent_seconds``: the time spent in the fluent source."""
 
@@ -173,10 +174,14 @@ def segment_trace(trace: Trace, fluents_at: FluentSource | None, params: Identif
                   name: str | None = None) -> list[TraceSegments]:
     """Algorithm 1 + segment features on one trace: one :class:`TraceSegments` per track (one
     timeline over both arms, or one per arm where both act at once: ``params.segmentation.tracks``)."""
+    t0 = _time.perf_counter()
     sig = trace.signature(allow_missing=True)
     sp = params.segmentation
     slots = track_slots(sig, sp.tracks, sp.track_speed_mps, sp.track_fraction, sp.cutoff_hz)
-    return [_segment_track(trace, sig, fluents_at, params, name, slot) for slot in slots]
+    shared = _time.perf_counter() - t0  # the signature and the track test: counted once, in the first track
+    out = [_segment_track(trace, sig, fluents_at, params, name, slot) for slot in slots]
+    out[0].seconds += shared
+    return out
 
 
 def _segment_track(trace: Trace, sig, fluents_at: FluentSource | None, params: IdentifyParams,

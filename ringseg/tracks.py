@@ -31,7 +31,8 @@ _POSITION = (slice(0, 3), slice(8, 11))
 
 def moving_together(time: np.ndarray, values: np.ndarray, speed_mps: float, cutoff_hz: float,
                     filter_order: int = 2) -> float:
-    """The fraction of the time either tool moves during which both do (0 when neither moves).
+    """The fraction of the time either tool moves during which both do (0 when neither moves, or
+    when the trace is too short to low-pass).
 
     Args:
         time: (n,) seconds, strictly increasing.
@@ -40,8 +41,12 @@ def moving_together(time: np.ndarray, values: np.ndarray, speed_mps: float, cuto
         cutoff_hz: low-pass cut-off applied to the positions first (Hz).
     """
     time = np.asarray(time, dtype=float)
+    if len(time) < 2:
+        return 0.0
     fs = 1.0 / float(np.median(np.diff(time)))
     sos = lowpass_sos(filter_order, min(cutoff_hz, 0.45 * fs), round(fs, 6))
+    if len(time) <= 3 * (2 * len(sos) + 1):  # too short to filter: segmentation names the problem
+        return 0.0
     moving = []
     for cols in _POSITION:
         p = np.asarray(values, dtype=float)[:, cols]

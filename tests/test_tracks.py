@@ -82,6 +82,16 @@ def test_moving_together_is_the_shared_fraction_of_motion():
     assert 0.3 < overlapping < 0.8  # PSM2 starts 1.2 s into each 3 s move of PSM1
     still = np.hstack([np.zeros((len(t), 8)), np.full((len(t), 8), np.nan)])
     assert moving_together(t, still, 0.01, 1.5) == 0.0
+    assert moving_together(t[:10], sig(MOVES["PSM1"], MOVES["PSM1"])[:10], 0.01, 1.5) == 0.0
+
+
+def test_a_too_short_trace_gets_segmentations_named_error():
+    trace, src = bimanual_trace()
+    short = replace(trace, time=trace.time[:8], segments=None,
+                    arms={k: replace(a, jaw=a.jaw[:8], position=a.position[:8], orientation=a.orientation[:8])
+                          for k, a in trace.arms.items()})
+    with pytest.raises(ParameterError, match="samples"):
+        segment_trace(short, src, params("auto"), "short")
 
 
 def test_track_slots_follow_the_choice_and_the_test():
