@@ -179,6 +179,11 @@ class Provenance:
     missing: tuple[str, ...] = ()
 
 
+def arm_columns(slot: int) -> slice:
+    """The 8 signature columns of arm slot 0 or 1: x, y, z, qx, qy, qz, qw, jaw."""
+    return slice(8 * slot, 8 * slot + 8)
+
+
 @dataclass(frozen=True)
 class Signature:
     """The paper's 16-feature kinematic signature of a trace.
@@ -255,7 +260,7 @@ class Trace:
         values = np.full((n, 16), np.nan)
         missing: list[str] = []
         for slot, name in enumerate(arms):
-            cols = slice(8 * slot, 8 * slot + 8)
+            cols = arm_columns(slot)
             names = feature_names(arms)[cols]
             arm = self.arms.get(name)
             pose = arm.pose_arrays() if arm is not None else None

@@ -22,12 +22,8 @@ import numpy as np
 from scipy.signal import sosfiltfilt
 
 from ringseg.fluents import atom_kind
-from ringseg.model import Signature
+from ringseg.model import Signature, arm_columns
 from ringseg.segmentation import lowpass_sos
-
-#: Columns of a tool's position in each arm slot of the 16-feature signature.
-_POSITION = (slice(0, 3), slice(8, 11))
-
 
 def moving_together(time: np.ndarray, values: np.ndarray, speed_mps: float, cutoff_hz: float,
                     filter_order: int = 2) -> float:
@@ -48,8 +44,8 @@ def moving_together(time: np.ndarray, values: np.ndarray, speed_mps: float, cuto
     if len(time) <= 3 * (2 * len(sos) + 1):  # too short to filter: segmentation names the problem
         return 0.0
     moving = []
-    for cols in _POSITION:
-        p = np.asarray(values, dtype=float)[:, cols]
+    for slot in (0, 1):
+        p = np.asarray(values, dtype=float)[:, arm_columns(slot)][:, :3]  # the tool's position
         if not np.isfinite(p).all():
             moving.append(np.zeros(len(time), dtype=bool))
             continue
@@ -74,7 +70,7 @@ def arm_signature(signature: Signature, slot: int) -> Signature:
     """The signature with the other arm's 8 features held at their first value (idle: no changepoint,
     zeros in f1, False in f3), so Algorithm 1 sees one arm only."""
     values = np.array(signature.values, dtype=float, copy=True)
-    other = slice(8 * (1 - slot), 8 * (1 - slot) + 8)
+    other = arm_columns(1 - slot)
     values[:, other] = values[0, other]
     return Signature(signature.time, values, signature.arms, signature.missing)
 

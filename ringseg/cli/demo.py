@@ -71,6 +71,7 @@ def run(args: argparse.Namespace) -> int:
     from ringseg.cli import main as cli_main
     from ringseg.cli.frames import load_inputs
     from ringseg.io import write_recording
+    from ringseg.model import arm_columns
     from ringseg.pipeline import evaluate, identify_segments, order_keys, result_json, segment_trace
     from ringseg.progress import progress, stage
     from ringseg.report import ExecutionFigure, ReportInputs, write_report
@@ -151,7 +152,7 @@ def run(args: argparse.Namespace) -> int:
         s = seg.segmentation
         true_cps = sorted({round(g[0], 6) for g in (seg.truth or ())})
         title = Path(seg.name).stem + (f" ({seg.track} track)" if seg.track else "")
-        cols = slice(None) if not seg.track else slice(8 * seg.arms.index(seg.track), 8 * seg.arms.index(seg.track) + 8)
+        cols = arm_columns(seg.arms.index(seg.track)) if seg.track else slice(None)
         figures.append(ExecutionFigure(title, s.time, s.filtered[:, cols], s_names(seg)[cols],
                                        true_cps, list(s.changepoints), list(s.removed_by_fluents),
                                        hrefs.get(seg.name, "")))
