@@ -125,9 +125,12 @@ class TwinFluents:
     an RGB-D frame (with the twin's depth noise) at exactly those times, and perception reads each
     frame when its fluents are asked for. The arms' jaw-pivot positions and jaws come from the trace
     (board frame: twin recordings), as the paper combines kinematics with the camera's objects.
+    A peg (or the board) hidden in a rendered frame is where it was last seen
+    (:class:`ringseg.perception.memory.StaticMemory`).
 
     Attributes:
         frames: frames rendered (twin) or truth poses read.
+        memory: the pegs and board seen so far (``memory.filled_``: poses taken from it).
         seconds_replay, seconds_perceive: time spent replaying/rendering and perceiving.
     """
 
@@ -137,7 +140,10 @@ class TwinFluents:
         replayed, missing, _ = driven_arms(trace, scene)
         if not replayed:
             raise InputFileError(where, "--frames twin/truth replay joints; no arm of the scene has joints in the recording")
+        from ringseg.perception.memory import StaticMemory
+
         self.trace, self.scene, self.render, self.noise, self.seed, self.where = trace, scene, render, noise, seed, where
+        self.memory = StaticMemory()
         self._result = None
         self._frames: dict = {}
         self.frames = 0
@@ -179,7 +185,7 @@ class TwinFluents:
         det = detect(self._frames.pop(float(t)), ring_radius=self.scene.ring_radius,
                      where=f"{self.where}: frame at {t:.3f} s")
         self.seconds_perceive += _t.perf_counter() - t0
-        return det.poses
+        return self.memory(det.poses)
 
     def __call__(self, t: float):
         import time as _t
@@ -220,11 +226,16 @@ class RecordedFluents:
 
     The camera's pose comes from the scene beside the recording (the paper's camera-PSM calibration);
     a time with no frame within ``max_offset_s`` gives None (no frame: Algorithm 1 keeps the
-    changepoint). Perception: ``ringseg.perception.detect``; fluents: ``ringseg.fluents``.
+    changepoint). Perception: ``ringseg.perception.detect``, a hidden peg or board taken from where it
+    was last seen (:class:`ringseg.perception.memory.StaticMemory`, attribute ``memory``); fluents:
+    ``ringseg.fluents``.
     """
 
     def __init__(self, trace: Trace, scene, max_offset_s: float = 0.1, where: str = "recording"):
+        from ringseg.perception.memory import StaticMemory
+
         self.trace, self.scene, self.max_offset_s, self.where = trace, scene, max_offset_s, where
+        self.memory = StaticMemory()
         self.frames = 0
         self.missing = 0
         self.seconds_perceive = 0.0
@@ -251,6 +262,6 @@ class RecordedFluents:
         frame = dataclasses.replace(frame, board_from_camera=np.asarray(self.scene.board_from_camera, dtype=float))
         det = detect(frame, ring_radius=self.scene.ring_radius, where=f"{self.where}: frame at {t:.3f} s")
         self.frames += 1
-        out = compute_fluents(det.poses, arm_states_at(self.trace, t))
+        out = compute_fluents(self.memory(det.poses), arm_states_at(self.trace, t))
         self.seconds_perceive += _t.perf_counter() - t0
         return out
