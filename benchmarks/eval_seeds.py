@@ -8,7 +8,8 @@ matching score and average F1 (ours and the f1-only baseline), then their mean a
 deviation beside the paper's figures.
 
 Run: ``python benchmarks/eval_seeds.py [--seeds 0-7] [--tests test-a,test-b,test-c] [--frames truth|twin]
-[--mode prototype|unsupervised] [--tracks auto|joint|apart] [--json out.json] [--plot seeds.png]``. About 30 s a seed with truth frames on 2 cores, 100 s with twin
+[--mode prototype|unsupervised] [--tracks auto|joint|apart] [--operator autonomous] [--json out.json]
+[--plot seeds.png]``. About 30 s a seed with truth frames on 2 cores, 100 s with twin
 frames. ``--plot``: every seed's F1 (ours and f1-only) and matching score per test beside the paper's.
 """
 
@@ -31,7 +32,7 @@ from ringseg.pipeline import MODES, IdentifyParams, evaluate, identify  # noqa: 
 from ringseg.progress import progress  # noqa: E402
 from ringseg.segmentation import TRACKS, SegmentationParams  # noqa: E402
 from ringseg.tables import PAPER_CLASSIFICATION, PAPER_MATCHING, PAPER_TESTS  # noqa: E402
-from twin.dataset import make_dataset  # noqa: E402
+from twin.dataset import DEFAULT_BC_OPERATOR, make_dataset  # noqa: E402
 
 
 def seed_list(text: str) -> list[int]:
@@ -44,10 +45,11 @@ def seed_list(text: str) -> list[int]:
 
 
 def evaluate_seed(test: str, seed: int, frames: str, root: Path, mode: str = "prototype",
-                  tracks: str = "auto") -> dict:
-    """Make ``test`` with ``seed`` under ``root`` and evaluate it in ``mode``: the figures of one row."""
+                  tracks: str = "auto", operator: str | None = None) -> dict:
+    """Make ``test`` with ``seed`` under ``root`` (Test B and C by ``operator``, default the
+    dataset's) and evaluate it in ``mode``: the figures of one row."""
     folder = root / f"{test}-{seed}"
-    make_dataset(test, seed, folder, write_recording)
+    make_dataset(test, seed, folder, write_recording, operator=None if test == "test-a" else operator)
     inputs = load_inputs([folder], frames)
     params = IdentifyParams(mode=mode, segmentation=SegmentationParams(tracks=tracks))
     ev = evaluate(identify(inputs.traces, inputs.sources, params, inputs.names))
@@ -65,6 +67,7 @@ def main() -> int:
     ap.add_argument("--mode", default="prototype", choices=MODES)
     ap.add_argument("--tests", default=",".join(PAPER_TESTS), help="tests, comma-separated (default all three)")
     ap.add_argument("--tracks", default="auto", choices=TRACKS, help="segmentation tracks (default auto)")
+    ap.add_argument("--operator", default=None, help="who performs test-b/test-c (default: the dataset's, intermediate)")
     ap.add_argument("--json", type=Path, help="also write every row and the summary here")
     ap.add_argument("--plot", type=Path, help="also draw every seed's figures beside the paper's (PNG)")
     args = ap.parse_args()
@@ -77,8 +80,9 @@ def main() -> int:
     with tempfile.TemporaryDirectory(prefix="ringseg-seeds-") as tmp:
         jobs = [(t, s) for s in seeds for t in tests]
         for test, seed in progress(jobs, "datasets"):
-            rows.append(evaluate_seed(test, seed, args.frames, Path(tmp), args.mode, args.tracks))
-    print(f"frames {args.frames}, {args.mode} mode, tracks {args.tracks}, seeds {args.seeds} "
+            rows.append(evaluate_seed(test, seed, args.frames, Path(tmp), args.mode, args.tracks, args.operator))
+    print(f"frames {args.frames}, {args.mode} mode, tracks {args.tracks}, seeds {args.seeds}, "
+          f"test-b/c by {args.operator or DEFAULT_BC_OPERATOR} "
           f"({time.perf_counter() - t0:.0f} s)")
     print(f"{'test':<7} {'seed':>4} {'matching':>9} {'F1 ours':>8} {'F1 f1-only':>11} {'found/true':>11} {'bound. R/P':>11}")
     for r in rows:
@@ -99,7 +103,8 @@ def main() -> int:
         print(f"{test:<7} {m.mean():>11.2f} +- {m.std():<5.2f} ({paper_m:.2f}) {f.mean():>8.2f} +- {f.std():<5.2f} "
               f"({paper_f:.2f}) {b.mean():>7.2f} ({paper_b:.2f}) {int((f > b).sum()):>9} of {len(sel)}")
     if args.json:
-        write_json(args.json, {"frames": args.frames, "mode": args.mode, "tracks": args.tracks, "rows": rows,
+        write_json(args.json, {"frames": args.frames, "mode": args.mode, "tracks": args.tracks,
+                               "operator": args.operator or DEFAULT_BC_OPERATOR, "rows": rows,
                                "summary": summary})
     if args.plot:
         plot_seeds(rows, args.plot, f"{args.mode} mode, {args.frames} frames", tests)

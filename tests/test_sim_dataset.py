@@ -10,7 +10,8 @@ import pytest
 from ringseg.cli import main
 from ringseg.io import read_recording
 from ringseg.labels import read_labels
-from twin.dataset import BETAS, items
+from ringseg.errors import ParameterError
+from twin.dataset import BETAS, items, perform
 from twin.scenarios import make_scenario
 from twin.scene import load_scene
 
@@ -84,6 +85,22 @@ def test_dataset_plans():
     with pytest.raises(Exception, match="test-d"):
         items("test-d", 0)
     assert np.isclose(BETAS[0], 0.01) and np.isclose(BETAS[-1], 0.09)
+
+
+def test_test_b_and_c_can_be_performed_by_the_autonomous_profile(tmp_path, capsys):
+    for kind in ("test-b", "test-c"):
+        default, robot = items(kind, 3), items(kind, 3, "autonomous")
+        assert {i.operator for i in default} == {"intermediate"} and {i.operator for i in robot} == {"autonomous"}
+        assert [i.seed for i in robot] == [i.seed for i in default]  # the same layouts, another performer
+    assert items("test-b", 3, "autonomous")[0].name == "test-b-00-standard-autonomous"
+    with pytest.raises(ParameterError, match="--operator: expected one of"):
+        items("test-c", 0, "surgeon")
+    with pytest.raises(ParameterError, match="test-a is performed by the three human profiles"):
+        items("test-a", 0, "autonomous")
+    assert main(["dataset", "test-a", "--operator", "autonomous", "--out", str(tmp_path / "a")]) == 2
+    assert "--operator: test-a" in capsys.readouterr().err and not (tmp_path / "a").exists()
+    ex = perform(items("test-c", 3, "autonomous")[2])  # occupied: every ring state checked by the twin
+    assert ex.operator == "autonomous" and len(ex.trace.segments) == 17 and not ex.disagreements
 
 
 def test_simulate_with_camera_frames(tmp_path):

@@ -78,6 +78,18 @@ def test_profiles_differ_in_speed_tremor_and_corrections():
         get_operator("surgeon")
 
 
+def test_the_autonomous_profile_replays_without_human_variability():
+    robot, human = get_operator("autonomous"), get_operator("intermediate")
+    rng = np.random.default_rng(2)
+    d_robot = [robot.timing("move_peg", 0.08, rng) for _ in range(400)]
+    d_human = [human.timing("move_peg", 0.08, rng) for _ in range(400)]
+    assert abs(np.mean([d for _, d in d_robot]) / np.mean([d for _, d in d_human]) - 1) < 0.25  # human speeds
+    assert np.std([d for _, d in d_robot]) < 0.3 * np.std([d for _, d in d_human])
+    assert max(p for p, _ in d_robot) < 1.0 < max(p for p, _ in d_human)  # no hesitation
+    assert robot.correction_p == 0 and robot.hesitation_p == 0
+    assert not np.any(mo.tremor(1000, 100.0, robot, rng))
+
+
 def test_test_a_durations_match_the_paper():
     """Paper, Test A: gripper actions and extract 1.05 +- 1.09 s, moves 3.69 +- 2.90 s (means within 25 %)."""
     short, moves, per_op = [], [], {}

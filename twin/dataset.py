@@ -3,9 +3,10 @@
 - ``test-a``: 9 executions in standard conditions, 3 by each operator profile (expert, intermediate,
   novice);
 - ``test-b``: one standard execution (the paper's autonomous execution, learned from the same
-  humans: here the ``intermediate`` profile) and 9 copies with Test B noise, beta = 0.01 ... 0.09;
-  the labels carry over;
-- ``test-c``: the noiseless standard execution of Test B, ``fallen``, ``occupied``, ``simultaneous``.
+  humans: by default the ``intermediate`` profile, ``autonomous`` on request) and 9 copies with
+  Test B noise, beta = 0.01 ... 0.09; the labels carry over;
+- ``test-c``: the noiseless standard execution of Test B, ``fallen``, ``occupied``, ``simultaneous``,
+  by the same profile.
 
 Every recording ``NAME.bag`` (or ``.mcap``) has ``NAME.labels.json`` and ``NAME.scene.json`` beside
 it. ``manifest.json``: ``{"recordings": [{"path", "labels", "scene", "scenario", "operator", "seed",
@@ -31,6 +32,7 @@ from ringseg.progress import progress
 from twin.execute import RATE_HZ, Execution, arm_trace, execute
 from twin.ik import ik
 from twin.noise import perturb_poses
+from twin.operators import get_operator
 from twin.scenarios import make_scenario
 from twin.scene import write_scene, scene_path_for
 
@@ -53,22 +55,32 @@ class Item:
     beta: float | None = None
 
 
-def items(kind: str, seed: int) -> list[Item]:
-    """The recordings of dataset ``kind`` for ``seed``, in manifest order."""
+#: Who performs Test B's and Test C's executions unless told otherwise.
+DEFAULT_BC_OPERATOR = "intermediate"
+
+
+def items(kind: str, seed: int, operator: str | None = None) -> list[Item]:
+    """The recordings of dataset ``kind`` for ``seed``, in manifest order.
+
+    ``operator``: the profile of Test B's and Test C's executions (default ``intermediate``); Test A
+    always has 3 executions by each human profile, so it takes none."""
     if kind not in KINDS:
         raise ParameterError("dataset", f"expected one of {', '.join(KINDS)}, got {kind!r}")
+    if operator is not None and kind == "test-a":
+        raise ParameterError("--operator", "test-a is performed by the three human profiles; choose no operator")
+    op = get_operator(operator or DEFAULT_BC_OPERATOR).name
     base = 1000 * int(seed)
     if kind == "test-a":
         return [Item(f"test-a-{3 * i + j + 1:02d}-standard-{op}", "standard", op, base + 3 * i + j)
                 for i, op in enumerate(OPERATORS) for j in range(3)]
-    reference = Item("test-b-00-standard-intermediate", "standard", "intermediate", base + 100)
+    reference = Item(f"test-b-00-standard-{op}", "standard", op, base + 100)
     if kind == "test-b":
-        return [reference] + [Item(f"test-b-{k:02d}-standard-beta{b:.2f}", "standard", "intermediate",
+        return [reference] + [Item(f"test-b-{k:02d}-standard-beta{b:.2f}", "standard", op,
                                    reference.seed, b) for k, b in enumerate(BETAS, start=1)]
-    return [Item("test-c-01-standard", "standard", "intermediate", reference.seed),
-            Item("test-c-02-fallen", "fallen", "intermediate", base + 201),
-            Item("test-c-03-occupied", "occupied", "intermediate", base + 202),
-            Item("test-c-04-simultaneous", "simultaneous", "intermediate", base + 203)]
+    return [Item("test-c-01-standard", "standard", op, reference.seed),
+            Item("test-c-02-fallen", "fallen", op, base + 201),
+            Item("test-c-03-occupied", "occupied", op, base + 202),
+            Item("test-c-04-simultaneous", "simultaneous", op, base + 203)]
 
 
 def perform(item: Item, frames_hz: float | None = None) -> Execution:
@@ -111,11 +123,12 @@ def check_output_dir(out: Path, overwrite: bool) -> None:
 
 
 def make_dataset(kind: str, seed: int, out: str | Path, writer: Writer, *, fmt: str = "bag",
-                 frames_hz: float | None = None, overwrite: bool = False) -> Path:
-    """Perform and write dataset ``kind`` into folder ``out``; returns the path of ``manifest.json``."""
+                 frames_hz: float | None = None, overwrite: bool = False, operator: str | None = None) -> Path:
+    """Perform and write dataset ``kind`` into folder ``out``; returns the path of ``manifest.json``.
+    ``operator``: Test B's and C's profile (see :func:`items`)."""
     if fmt not in SUFFIXES:
         raise ParameterError("--format", f"expected one of {', '.join(SUFFIXES)}, got {fmt!r}")
-    todo = items(kind, seed)
+    todo = items(kind, seed, operator)
     out = Path(out)
     check_output_dir(out, overwrite)
     out.mkdir(parents=True, exist_ok=True)

@@ -1,10 +1,16 @@
 """Operator profiles: how fast, how steadily and how hesitantly a person drives the PSMs.
 
-Three profiles, ``expert``, ``intermediate`` and ``novice``, differ in speed, pauses before actions,
-hesitations, small corrective sub-movements at the end of approaches, tremor and jaw timing. They
-are tuned so that a dataset with all three reproduces the paper's Test A segment statistics
+Three human profiles, ``expert``, ``intermediate`` and ``novice``, differ in speed, pauses before
+actions, hesitations, small corrective sub-movements at the end of approaches, tremor and jaw timing.
+They are tuned so that a dataset with all three reproduces the paper's Test A segment statistics
 (gripper actions and extract 1.05 +- 1.09 s, moves 3.69 +- 2.90 s); ``tests/test_sim_motion.py``
 checks it.
+
+``autonomous`` stands for the paper's robot executions of Tests B and C (DMPs learned from the same
+users' trajectories, Ginesi et al.): the intermediate profile's typical speeds, path curvature and jaw
+timing (the shapes learned from people), without what a robot replaying learned primitives does not do:
+no hesitation, no corrective sub-movement, no tremor, a narrow spread of durations and wrist poses.
+The twin's Test B and C use ``intermediate`` by default (``ringseg dataset --operator`` chooses).
 
 Durations are drawn per action from a log-normal around the profile's typical value (human
 movement times are right-skewed), scaled for moves by a Fitts-like term in the distance travelled.
@@ -94,6 +100,9 @@ PROFILES: dict[str, Operator] = {
     "novice": Operator("novice", move_s=5.0, short_s=0.82, sigma=0.55, pause_s=0.2, hesitation_p=0.25,
                        hesitation_s=1.8, correction_p=0.75, correction_m=0.005, tremor_m=0.0003,
                        tremor_hz=8.0, jaw_open=1.1, jaw_lead=0.8, jaw_s=0.5, curvature=0.12, wrist_sd=0.08),
+    "autonomous": Operator("autonomous", move_s=3.25, short_s=0.56, sigma=0.1, pause_s=0.1, hesitation_p=0.0,
+                           hesitation_s=0.0, correction_p=0.0, correction_m=0.0, tremor_m=0.0, tremor_hz=8.5,
+                           jaw_open=0.95, jaw_lead=0.6, jaw_s=0.35, curvature=0.08, wrist_sd=0.02),
 }
 
 

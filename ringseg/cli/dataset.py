@@ -16,6 +16,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--format", choices=("bag", "mcap"), default="bag", help="ROS 1 .bag (default) or ROS 2 .mcap")
     p.add_argument("--frames-hz", type=float, default=None, metavar="HZ",
                    help="also record the scene camera's RGB-D frames at HZ (slow: about 0.3 s a frame)")
+    p.add_argument("--operator", default=None, metavar="PROFILE",
+                   help="who performs test-b/test-c: intermediate (default, a human profile) or autonomous "
+                        "(the paper's robot executions: no hesitation, correction or tremor); test-a has its "
+                        "three human profiles")
     p.add_argument("--overwrite", action="store_true", help="write into a non-empty folder, replacing our own files")
 
 
@@ -26,7 +30,8 @@ def run(args: argparse.Namespace) -> int:
 
     t0 = time.perf_counter()
     manifest = make_dataset(args.kind, args.seed, args.out, write_recording, fmt=args.format,
-                            frames_hz=args.frames_hz, overwrite=args.overwrite)
+                            frames_hz=args.frames_hz, overwrite=args.overwrite,
+                            operator=args.operator)
     entries = read_manifest(manifest)
     print(summarize(entries))
     print(f"{manifest}: {len(entries)} recordings in {time.perf_counter() - t0:.1f} s")
