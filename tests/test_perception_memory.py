@@ -2,8 +2,13 @@
 
 from __future__ import annotations
 
-import numpy as np
+import json
+import re
 
+import numpy as np
+import pytest
+
+from ringseg.cli import main
 from ringseg.fluents import ArmState, compute_fluents
 from ringseg.model import ObjectPoses
 from ringseg.perception.memory import StaticMemory
@@ -59,3 +64,28 @@ def test_a_hidden_peg_no_longer_changes_the_fluents():
     mem = StaticMemory()
     mem(frame())
     assert compute_fluents(mem(hidden), arms) == full
+
+
+@pytest.mark.slow
+def test_identify_with_recorded_frames_reports_what_perception_did(tmp_path, capsys):
+    """--frames recorded through the command line: the recording's own RGB-D frames are perceived
+    (with the peg memory) and the command says how many, and how many candidates had no frame."""
+    rec = tmp_path / "cam.bag"
+    assert main(["simulate", "--scenario", "simultaneous", "--seed", "1", "--frames-hz", "2", "--out", str(rec)]) == 0
+    capsys.readouterr()
+    out = tmp_path / "result.json"
+    assert main(["identify", str(rec), "--frames", "recorded", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    m = re.search(r"perception: (\d+) frames perceived in [\d.]+ s; (\d+) hidden peg/board poses taken from "
+                  r"earlier frames; (\d+) times with no camera frame within 0.1 s", text)
+    assert m, text
+    perceived, filled, missing = map(int, m.groups())
+    assert perceived > 0 and missing > 0 and filled >= 0  # frames every 0.5 s: some candidates have none near
+    result = json.loads(out.read_text())
+    assert result["frames"] == "recorded" and result["segments"]
+    assert main(["identify", str(rec), "--frames", "twin", "--out", str(tmp_path / "w.json")]) == 0
+    twin = re.search(r"perception: (\d+) frames perceived in [\d.]+ s; \d+ hidden peg/board poses taken from "
+                     r"earlier frames\n", capsys.readouterr().out)
+    assert twin and int(twin.group(1)) == perceived + missing  # the twin renders a frame at every time asked
+    assert main(["identify", str(rec), "--frames", "truth", "--out", str(tmp_path / "t.json")]) == 0
+    assert "perception:" not in capsys.readouterr().out  # truth perceives nothing

@@ -23,7 +23,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ringseg.atomic import write_json
-    from ringseg.cli.frames import load_inputs
+    from ringseg.cli.frames import frames_note, load_inputs
     from ringseg.errors import ParameterError
     from ringseg.pipeline import class_list, evaluate, identify, identify_authors, order_keys
     from ringseg.progress import progress
@@ -53,6 +53,8 @@ def run(args: argparse.Namespace) -> int:
         paper = None
     print(print_tables(result, None if paper == "none" else paper), end="")
     print(f"note: {result['labels_used']}")
+    if (note := frames_note(inputs.sources)) is not None:
+        print(note)
     if args.plot:
         plot_results(result, args.plot, None if paper == "none" else paper)
         print(f"figure: {args.plot}")

@@ -199,6 +199,23 @@ class TwinFluents:
         return out
 
 
+def frames_note(sources: Sequence) -> str | None:
+    """One line on what the perceiving fluent sources (``twin``, ``recorded``) did: frames perceived,
+    hidden peg/board poses taken from earlier frames, times with no recorded frame near them, seconds
+    perceiving. None when no source perceives (``truth``, ``none``, pre-cut segments)."""
+    seen = [s for s in sources if getattr(s, "memory", None) is not None and getattr(s, "render", True)]
+    if not seen:
+        return None
+    frames = sum(s.frames for s in seen)
+    filled = sum(s.memory.filled_ for s in seen)
+    missing = sum(getattr(s, "missing", 0) for s in seen)
+    seconds = sum(s.seconds_perceive for s in seen)
+    offset = max(getattr(s, "max_offset_s", 0.0) for s in seen)
+    return (f"perception: {frames} frames perceived in {seconds:.1f} s; {filled} hidden peg/board poses taken "
+            f"from earlier frames" + (f"; {missing} times with no camera frame within {offset:g} s (changepoint "
+                                      "kept)" if missing else ""))
+
+
 def scene_for(path: Path):
     """The scene beside a recording (``run.scene.json``); SceneError naming it when absent."""
     from ringseg.errors import SceneError

@@ -104,7 +104,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ringseg.atomic import write_json
-    from ringseg.cli.frames import input_kind, load_inputs
+    from ringseg.cli.frames import frames_note, input_kind, load_inputs
     from ringseg.pipeline import executions, identify, identify_authors, result_json
     from ringseg.progress import progress
 
@@ -124,4 +124,6 @@ def run(args: argparse.Namespace) -> int:
           + (f"; segmented per arm (both arms at once): {', '.join(apart)}" if apart else ""))
     if params.mode == "prototype":
         print("note: " + out["labels_used"])
+    if (note := frames_note(inputs.sources)) is not None:
+        print(note)
     return 0
