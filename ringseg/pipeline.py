@@ -23,8 +23,9 @@ from ringseg.distance import Distances, compute_distances
 from ringseg.errors import ParameterError
 from ringseg.features import FeatureParams, SegmentFeatures, segment_features
 from ringseg.fluents import format_atom
-from ringseg.model import ACTIONS, SHORT_ACTIONS, Trace
-from ringseg.segmentation import FluentSource, Segmentation, SegmentationParams, segment_signature
+from ringseg.model import ACTIONS, SHORT_ACTIONS, Trace, feature_names
+from ringseg.segmentation import (FluentSource, Segmentation, SegmentationParams, changepoint_features,
+                                  segment_signature)
 from ringseg.tracks import ArmFluents, arm_signature, track_slots
 
 MODES = ("prototype", "unsupervised")
@@ -378,17 +379,39 @@ def _arms_acting(acting: np.ndarray, arms: tuple[str, str]) -> list[str]:
     return [a for a, m in zip(arms, acting) if m]
 
 
+def cut_reasons(tr: TraceSegments, params: SegmentationParams) -> list[dict[str, Any] | None]:
+    """Why each segment of a track starts where it does: None for the first (the trace's start) and
+    for pre-cut segments; otherwise ``{"features": names of the features whose |d2| peak cut there,
+    "fluents_gained": [...], "fluents_lost": [...]}``, the atoms that differ from the previous
+    changepoint's (the trace start's for the first changepoint; both None when a frame was missing):
+    the change for which Algorithm 1's fluent filter kept the changepoint."""
+    seg = tr.segmentation
+    if seg is None:
+        return [None] * len(tr.bounds)
+    names = feature_names(tr.arms)
+    out: list[dict[str, Any] | None] = [None]
+    for k, cols in enumerate(changepoint_features(seg, params)):
+        before, after = seg.fluents[k], seg.fluents[k + 1]
+        known = before is not None and after is not None
+        out.append({"features": [names[j] for j in cols],
+                    "fluents_gained": sorted(format_atom(x) for x in after - before) if known else None,
+                    "fluents_lost": sorted(format_atom(x) for x in before - after) if known else None})
+    return out
+
+
 def result_json(ident: Identification, frames: str) -> dict[str, Any]:
     """The ``result.json`` object (times in s; fluents holding at each segment's start). A segment of
-    a per-arm track (:mod:`ringseg.tracks`) has ``"arms": [that arm]`` and ``"track": that arm``."""
+    a per-arm track (:mod:`ringseg.tracks`) has ``"arms": [that arm]`` and ``"track": that arm``;
+    ``"cut"`` says which features and fluent changes made its start (:func:`cut_reasons`)."""
     segs = []
     i = 0
     for tr in ident.traces:
-        for (a, b), fl, act in zip(tr.bounds, tr.fluents, tr.features.acting):
+        cuts = cut_reasons(tr, ident.params.segmentation)
+        for (a, b), fl, act, cut in zip(tr.bounds, tr.fluents, tr.features.acting, cuts):
             row = {"recording": tr.name, "start": round(float(a), 6), "end": round(float(b), 6),
                    "arms": [tr.track] if tr.track else _arms_acting(act, tr.arms), "action": ident.ours.labels[i],
                    "distance": round(float(ident.ours.distance[i]), 6),
-                   "fluents": None if fl is None else sorted(format_atom(x) for x in fl)}
+                   "fluents": None if fl is None else sorted(format_atom(x) for x in fl), "cut": cut}
             if tr.track:
                 row["track"] = tr.track
             if ident.ours.groups is not None:

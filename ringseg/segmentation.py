@@ -297,24 +297,42 @@ def candidate_peaks(d2: np.ndarray, params: SegmentationParams, active: np.ndarr
     at the peak's sample (how many features accelerate there, and how hard); a candidate sample
     reached by several peaks keeps the largest. Used by ``spacing="strongest"`` and ``"optimal"``.
     """
+    found = feature_peaks(d2, params, active, velocity)
+    if not found:
+        return np.zeros(0, dtype=int), np.zeros(0)
+    idx = np.concatenate([i for _, i, _ in found])
+    st = np.concatenate([w for _, _, w in found])
+    order = np.lexsort((-st, idx))  # by index, strongest first within an index
+    idx, st = idx[order], st[order]
+    first = np.r_[True, idx[1:] != idx[:-1]]
+    return idx[first], st[first]
+
+
+def feature_peaks(d2: np.ndarray, params: SegmentationParams, active: np.ndarray | None = None,
+                  velocity: np.ndarray | None = None) -> list[tuple[int, np.ndarray, np.ndarray]]:
+    """Per feature with peaks: ``(column, sample indices where its peaks are placed, their strengths)``.
+
+    Peaks of |d2| above alpha x the feature's max (first and last ``savgol_window // 2`` samples
+    masked, idle features skipped), placed by ``params.placement``; strengths as in
+    :func:`candidate_peaks`. ``velocity`` (n, k) is needed by ``placement="motion"``.
+    """
     if params.placement == "motion" and (velocity is None or np.shape(velocity) != np.shape(d2)):
         raise ParameterError("velocity", f"placement 'motion' needs a velocity of shape {np.shape(d2)}")
     n = d2.shape[0]
     edge = params.savgol_window // 2
     inner = np.abs(d2[edge:n - edge])
     if inner.size == 0:
-        return np.zeros(0, dtype=int), np.zeros(0)
+        return []
     peak_max = inner.max(axis=0)
     if active is not None:
         peak_max = np.where(active, peak_max, 0.0)
     on = peak_max > 0
     total = (inner[:, on] / peak_max[on]).sum(axis=1)
     floor = params.floor_fraction * float(peak_max.max())
-    found: list[np.ndarray] = []
-    strength: list[np.ndarray] = []
+    out: list[tuple[int, np.ndarray, np.ndarray]] = []
     for j in np.flatnonzero(on):
         idx, _ = find_peaks(inner[:, j], height=max(params.alpha * peak_max[j], floor))
-        strength.append(total[idx])
+        strength = total[idx]
         if params.placement != "peak" and len(idx):
             _, _, left, right = peak_widths(inner[:, j], idx, rel_height=params.onset_height)
             if params.placement == "onset":
@@ -322,14 +340,20 @@ def candidate_peaks(d2: np.ndarray, params: SegmentationParams, active: np.ndarr
             else:
                 slowing = d2[idx + edge, j] * velocity[idx + edge, j] < 0
                 idx = np.where(slowing, np.floor(right), np.ceil(left)).astype(int)
-        found.append(idx + edge)
-    if not found:
-        return np.zeros(0, dtype=int), np.zeros(0)
-    idx, st = np.concatenate(found), np.concatenate(strength)
-    order = np.lexsort((-st, idx))  # by index, strongest first within an index
-    idx, st = idx[order], st[order]
-    first = np.r_[True, idx[1:] != idx[:-1]]
-    return idx[first], st[first]
+        out.append((int(j), idx + edge, strength))
+    return out
+
+
+def changepoint_features(seg: "Segmentation", params: SegmentationParams) -> list[tuple[int, ...]]:
+    """For each of ``seg.changepoints``: the signature columns whose peak was placed at it (the
+    features that cut the trace there), in column order. Recomputed from ``seg``'s d2."""
+    velocity = np.gradient(seg.filtered, seg.time, axis=0) if params.placement == "motion" else None
+    at: dict[int, list[int]] = {}
+    for j, idx, _ in feature_peaks(seg.d2, params, seg.active, velocity):
+        for i in np.unique(idx):
+            at.setdefault(int(i), []).append(j)
+    samples = np.searchsorted(seg.time, np.asarray(seg.changepoints, dtype=float))
+    return [tuple(sorted(at.get(int(i), ()))) for i in samples]
 
 
 def space_candidates(times: np.ndarray, start: float, end: float, params: SegmentationParams,

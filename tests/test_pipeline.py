@@ -10,7 +10,7 @@ import pytest
 
 from ringseg.cli import main
 from ringseg.errors import ParameterError
-from ringseg.model import ArmTrace, Segment, Trace
+from ringseg.model import ArmTrace, Segment, Trace, feature_names
 from ringseg.pipeline import IdentifyParams, evaluate, identify, result_json
 
 RATE = 100.0
@@ -94,7 +94,13 @@ def test_identify_prototype_finds_and_names_the_scripted_actions(dataset):
     assert res["mode"] == "prototype" and res["frames"] == "truth"
     assert "seed" in res["labels_used"]
     s0 = res["segments"][1]
-    assert set(s0) == {"recording", "start", "end", "arms", "action", "distance", "fluents"}
+    assert set(s0) == {"recording", "start", "end", "arms", "action", "distance", "fluents", "cut"}
+    for rec in ("a", "b", "c"):  # why each segment starts where it does
+        rows = [s for s in res["segments"] if s["recording"] == rec]
+        assert rows[0]["cut"] is None and all(s["cut"]["features"] for s in rows[1:])
+        assert all(f in feature_names() for s in rows[1:] for f in s["cut"]["features"])
+        # after the first changepoint, each one is kept because a fluent changed (Algorithm 1's filter)
+        assert all(s["cut"]["fluents_gained"] or s["cut"]["fluents_lost"] for s in rows[2:])
     moves = [s for s in res["segments"] if s["action"] == "move_ring" and s["arms"]]
     assert moves and all(s["arms"] == ["PSM1"] for s in moves)
     assert res["segments"][0]["arms"] == []   # the rest before the first action: no arm acts

@@ -7,8 +7,8 @@ import pytest
 
 from ringseg.errors import ParameterError
 from ringseg.model import Signature
-from ringseg.segmentation import (SegmentationParams, detect_candidates, filter_by_fluents, preprocess,
-                                  second_derivative, segment_signature, space_candidates)
+from ringseg.segmentation import (SegmentationParams, changepoint_features, detect_candidates, filter_by_fluents,
+                                  preprocess, second_derivative, segment_signature, space_candidates)
 
 RATE = 100.0
 
@@ -67,6 +67,17 @@ def test_motion_start_and_stop_are_found_and_bounds_cover_the_trace():
     b = seg.bounds()
     assert b[0][0] == t[0] and b[-1][1] == t[-1] and len(b) == 4
     assert all(x[1] == y[0] for x, y in zip(b, b[1:]))
+
+
+@pytest.mark.parametrize("params", [PAPER_PLACEMENT, SegmentationParams()], ids=["peak", "motion"])
+def test_each_changepoint_names_the_features_that_cut_there(params):
+    t, v = still_signature()
+    v[:, 1] = ramp(t, 5.0, 9.0, -0.02, 0.04)   # PSM1 y moves from 5 s to 9 s
+    v[:, 2] = ramp(t, 5.0, 9.0, 0.08, 0.05)    # and PSM1 z with it
+    v[:, 15] = np.where(t >= 13.0, 0.1, 0.6)   # PSM2 jaw closes at 13 s
+    seg = segment_signature(Signature(t, v, ("PSM1", "PSM2")), params=params)
+    assert len(seg.changepoints) == 3
+    assert changepoint_features(seg, params) == [(1, 2), (1, 2), (15,)]
 
 
 def test_quaternion_sign_flip_is_not_a_changepoint():

@@ -141,6 +141,11 @@ def test_result_segments_of_the_recording_asked_for(tmp_path):
     got = parse_result(obj, "r.json", "a/run.bag", notes=notes)
     assert [(s.start, s.arm) for s in got] == [(0.0, "PSM1")]
     assert notes[("PSM1", 0.0, 1.0)] == "distance 0.5; fluents: closed_gripper(psm1)"
+    cut = dict(seg("a/run.bag", 4, ["PSM1"]), cut={"features": ["PSM1_z", "PSM1_jaw"],
+                                                 "fluents_gained": ["closed_gripper(psm1)"], "fluents_lost": []})
+    parse_result({"segments": [cut]}, "r.json", "a/run.bag", notes=notes)
+    assert notes[("PSM1", 4.0, 5.0)] == ("distance 0.5; fluents: closed_gripper(psm1); "
+                                         "cut by PSM1_z, PSM1_jaw (+closed_gripper(psm1))")
     assert [(s.start, s.arm) for s in parse_result(obj, "r.json", "elsewhere/other.bag")] == [(2.0, "PSM1"), (2.0, "PSM2")]
     assert [s.arm for s in parse_result(obj, "r.json", "/x/solo.bag")] == ["PSM1", "PSM2"]
     with pytest.raises(InputFileError, match="several recordings are called 'run.bag'"):

@@ -42,12 +42,18 @@ def matching_names(names: Sequence[str], recording: str | Path, where: str) -> s
 
 
 def segment_note(s: dict[str, Any]) -> str:
-    """A one-line note of a result segment's ``distance`` and ``fluents`` (for the timeline's tooltips)."""
+    """A one-line note of a result segment's ``distance``, ``fluents`` and ``cut`` (the features and
+    fluent changes that made its start) for the timeline's tooltips."""
     parts = []
     if isinstance(s.get("distance"), (int, float)) and not isinstance(s.get("distance"), bool):
         parts.append(f"distance {float(s['distance']):.3g}")
     if isinstance(s.get("fluents"), list):
         parts.append("fluents: " + (", ".join(str(f) for f in s["fluents"]) or "none"))
+    cut = s.get("cut")
+    if isinstance(cut, dict) and isinstance(cut.get("features"), list):
+        text = "cut by " + (", ".join(str(f) for f in cut["features"]) or "no feature")
+        changes = [f"+{a}" for a in cut.get("fluents_gained") or ()] + [f"-{a}" for a in cut.get("fluents_lost") or ()]
+        parts.append(text + (f" ({', '.join(changes)})" if changes else ""))
     return "; ".join(parts)
 
 
