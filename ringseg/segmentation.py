@@ -33,7 +33,7 @@ from scipy.ndimage import convolve1d
 from scipy.signal import butter, find_peaks, peak_widths, savgol_coeffs, sosfiltfilt
 
 from ringseg.errors import ParameterError
-from ringseg.model import Signature
+from ringseg.model import Signature, arm_columns
 from ringseg.rotations import canonical_quaternions
 
 FluentSource = Callable[[float], "frozenset[tuple] | None"]
@@ -109,6 +109,15 @@ class SegmentationParams:
         track_speed_mps: for ``"auto"``, a tool moves when its low-passed speed exceeds this (m/s).
         track_fraction: for ``"auto"``, a trace is segmented per arm when both tools move during
             more than this fraction of the time either moves.
+        speed_gate: a position or orientation peak is a candidate only where its arm's tool moves
+            slower than this fraction of the arm's top speed (the 99th percentile of its low-passed
+            3-D speed over the trace); jaw peaks are always candidates; 0 turns the gate off (the
+            paper: no gate). A move with a via point has a sub-movement starting inside it (the
+            approach descent begins while the transport still runs), and ``"motion"`` placement
+            puts that peak where the sub-movement starts, in the middle of the arm's motion; an
+            action starts or ends where the tool is slow. Default 0.4 (docs/identification.md, 6e:
+            boundary precision +3 to +9 points, recall -1 to +4, over 36 twin datasets). Needs
+            ``placement="motion"`` (the other placements put peaks inside motions): 0 otherwise.
     """
 
     alpha: float = 0.20
@@ -129,6 +138,7 @@ class SegmentationParams:
     tracks: str = "auto"
     track_speed_mps: float = 0.01
     track_fraction: float = 0.2
+    speed_gate: float = 0.4
 
     def check(self) -> None:
         """Raise :class:`ParameterError` for a value outside its valid range (before any work)."""
@@ -161,6 +171,12 @@ class SegmentationParams:
             raise ParameterError("track_speed_mps", f"expected a positive speed in m/s, got {self.track_speed_mps}")
         if not 0.0 <= self.track_fraction < 1.0:
             raise ParameterError("track_fraction", f"expected 0 <= f < 1, got {self.track_fraction}")
+        if not (np.isfinite(self.speed_gate) and self.speed_gate >= 0):
+            raise ParameterError("speed_gate", f"expected a fraction of the top speed >= 0 (0: off), got {self.speed_gate}")
+        if self.speed_gate and self.placement != "motion":
+            raise ParameterError("speed_gate", f"keeps peaks placed where the tool is slow, which needs placement "
+                                 f"'motion' (a {self.placement!r} peak lies inside the motion); use 0 with "
+                                 f"placement {self.placement!r}")
         for name in ("min_range_position_m", "min_range_quaternion", "min_range_jaw_rad"):
             if getattr(self, name) < 0:
                 raise ParameterError(name, f"expected >= 0, got {getattr(self, name)}")
@@ -193,6 +209,7 @@ class Segmentation:
         fluents: one fluent set (or None) per kept changepoint, plus the trace's start first.
         removed_by_fluents: seconds, spaced candidates dropped because their fluents repeat.
         frames_requested: how many times the fluent source was called.
+        speeds: (n, 2) each arm's tool speed (m/s) used by the speed gate, or None (gate off).
     """
 
     time: np.ndarray
@@ -205,6 +222,7 @@ class Segmentation:
     fluents: list = field(default_factory=list)
     removed_by_fluents: np.ndarray = field(default_factory=lambda: np.zeros(0))
     frames_requested: int = 0
+    speeds: np.ndarray | None = None
 
     def bounds(self) -> list[tuple[float, float]]:
         """The segments ``[(start, end), ...]`` in seconds: trace start, changepoints, trace end."""
@@ -290,15 +308,17 @@ def detect_candidates(d2: np.ndarray, params: SegmentationParams,
 
 
 def candidate_peaks(d2: np.ndarray, params: SegmentationParams, active: np.ndarray | None = None,
-                    velocity: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+                    velocity: np.ndarray | None = None,
+                    speeds: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """:func:`detect_candidates` with each candidate's strength: ``(indices, strengths)``.
 
     The strength of a peak is the sum over the active features of |d2| / max|d2| of the feature
     at the peak's sample (how many features accelerate there, and how hard); a candidate sample
     reached by several peaks keeps the largest. Used by ``spacing="strongest"`` and ``"optimal"``.
+    ``speeds``: (n, 2) tool speeds in m/s (:func:`tool_speeds`) for ``params.speed_gate``; None: no gate.
     """
-    found = feature_peaks(d2, params, active, velocity)
-    if not found:
+    found = gate_by_speed(feature_peaks(d2, params, active, velocity), speeds, params.speed_gate)
+    if not any(len(i) for _, i, _ in found):
         return np.zeros(0, dtype=int), np.zeros(0)
     idx = np.concatenate([i for _, i, _ in found])
     st = np.concatenate([w for _, _, w in found])
@@ -344,12 +364,50 @@ def feature_peaks(d2: np.ndarray, params: SegmentationParams, active: np.ndarray
     return out
 
 
+def tool_speeds(time: np.ndarray, values: np.ndarray, cutoff_hz: float, filter_order: int = 2) -> np.ndarray | None:
+    """(n, 2) each arm slot's tool speed in m/s: the norm of the gradient of its low-passed (zero
+    phase, ``cutoff_hz``) x y z columns; zeros for an arm whose positions are not all finite. None
+    when the trace is too short to low-pass. ``values``: (n, 16) signature in its own units."""
+    time = np.asarray(time, dtype=float)
+    if len(time) < 2:
+        return None
+    fs = 1.0 / float(np.median(np.diff(time)))
+    sos = lowpass_sos(filter_order, min(cutoff_hz, 0.45 * fs), round(fs, 6))
+    if len(time) <= 3 * (2 * len(sos) + 1):
+        return None
+    out = np.zeros((len(time), 2))
+    for slot in (0, 1):
+        p = np.asarray(values, dtype=float)[:, arm_columns(slot)][:, :3]
+        if np.isfinite(p).all():
+            out[:, slot] = np.linalg.norm(np.gradient(sosfiltfilt(sos, p, axis=0), time, axis=0), axis=1)
+    return out
+
+
+def gate_by_speed(found: list[tuple[int, np.ndarray, np.ndarray]], speeds: np.ndarray | None,
+                  fraction: float) -> list[tuple[int, np.ndarray, np.ndarray]]:
+    """Drop the position/orientation peaks of :func:`feature_peaks` placed where their arm's tool is
+    faster than ``fraction`` x its top speed (99th percentile; ``speeds`` (n, 2) m/s from
+    :func:`tool_speeds`). Jaw peaks, arms that never move, ``fraction`` 0 and ``speeds`` None: kept."""
+    if not fraction or speeds is None:
+        return found
+    top = np.percentile(speeds, 99, axis=0)
+    out = []
+    for j, idx, strength in found:
+        slot, col = divmod(j, 8)
+        if col == 7 or slot > 1 or not top[slot] > 0:
+            out.append((j, idx, strength))
+            continue
+        slow = speeds[idx, slot] < fraction * top[slot]
+        out.append((j, idx[slow], strength[slow]))
+    return out
+
+
 def changepoint_features(seg: "Segmentation", params: SegmentationParams) -> list[tuple[int, ...]]:
     """For each of ``seg.changepoints``: the signature columns whose peak was placed at it (the
     features that cut the trace there), in column order. Recomputed from ``seg``'s d2."""
     velocity = np.gradient(seg.filtered, seg.time, axis=0) if params.placement == "motion" else None
     at: dict[int, list[int]] = {}
-    for j, idx, _ in feature_peaks(seg.d2, params, seg.active, velocity):
+    for j, idx, _ in gate_by_speed(feature_peaks(seg.d2, params, seg.active, velocity), seg.speeds, params.speed_gate):
         for i in np.unique(idx):
             at.setdefault(int(i), []).append(j)
     samples = np.searchsorted(seg.time, np.asarray(seg.changepoints, dtype=float))
@@ -460,7 +518,8 @@ def segment_signature(signature: Signature, fluents_at: FluentSource | None = No
     d2 = second_derivative(time, filtered, params)
     active = active_features(filtered, signature.values, params)
     velocity = np.gradient(filtered, time, axis=0) if params.placement == "motion" else None
-    idx, strength = candidate_peaks(d2, params, active, velocity)
+    speeds = tool_speeds(time, signature.values, params.cutoff_hz, params.filter_order) if params.speed_gate else None
+    idx, strength = candidate_peaks(d2, params, active, velocity, speeds)
     cand = time[idx]
     spaced = space_candidates(cand, float(time[0]), float(time[-1]), params, strength)
     prefetch = getattr(fluents_at, "prefetch", None)
@@ -468,7 +527,8 @@ def segment_signature(signature: Signature, fluents_at: FluentSource | None = No
         prefetch([float(time[0]), *map(float, spaced)])
     kept, fl, removed, calls = filter_by_fluents(spaced, fluents_at, start=float(time[0]))
     return Segmentation(time=time, filtered=filtered, d2=d2, active=active, candidates=cand, spaced=spaced,
-                        changepoints=kept, fluents=fl, removed_by_fluents=removed, frames_requested=calls)
+                        changepoints=kept, fluents=fl, removed_by_fluents=removed, frames_requested=calls,
+                        speeds=speeds)
 
 
 def _rate(time: np.ndarray) -> float:

@@ -19,11 +19,9 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-from scipy.signal import sosfiltfilt
-
 from ringseg.fluents import atom_kind
 from ringseg.model import Signature, arm_columns
-from ringseg.segmentation import lowpass_sos
+from ringseg.segmentation import tool_speeds
 
 def moving_together(time: np.ndarray, values: np.ndarray, speed_mps: float, cutoff_hz: float,
                     filter_order: int = 2) -> float:
@@ -36,23 +34,12 @@ def moving_together(time: np.ndarray, values: np.ndarray, speed_mps: float, cuto
         speed_mps: a tool moves when its low-passed speed exceeds this (m/s).
         cutoff_hz: low-pass cut-off applied to the positions first (Hz).
     """
-    time = np.asarray(time, dtype=float)
-    if len(time) < 2:
+    speeds = tool_speeds(time, values, cutoff_hz, filter_order)
+    if speeds is None:  # too short to filter: segmentation names the problem
         return 0.0
-    fs = 1.0 / float(np.median(np.diff(time)))
-    sos = lowpass_sos(filter_order, min(cutoff_hz, 0.45 * fs), round(fs, 6))
-    if len(time) <= 3 * (2 * len(sos) + 1):  # too short to filter: segmentation names the problem
-        return 0.0
-    moving = []
-    for slot in (0, 1):
-        p = np.asarray(values, dtype=float)[:, arm_columns(slot)][:, :3]  # the tool's position
-        if not np.isfinite(p).all():
-            moving.append(np.zeros(len(time), dtype=bool))
-            continue
-        p = sosfiltfilt(sos, p, axis=0)
-        moving.append(np.linalg.norm(np.gradient(p, time, axis=0), axis=1) > speed_mps)
-    either = int((moving[0] | moving[1]).sum())
-    return float((moving[0] & moving[1]).sum()) / either if either else 0.0
+    moving = speeds > speed_mps
+    either = int((moving[:, 0] | moving[:, 1]).sum())
+    return float((moving[:, 0] & moving[:, 1]).sum()) / either if either else 0.0
 
 
 def track_slots(signature: Signature, tracks: str, speed_mps: float, fraction: float,

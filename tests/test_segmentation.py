@@ -29,7 +29,7 @@ def ramp(t: np.ndarray, t0: float, t1: float, a: float, b: float) -> np.ndarray:
     return a + (b - a) * np.clip((t - t0) / (t1 - t0), 0.0, 1.0)
 
 
-PAPER_PLACEMENT = SegmentationParams(placement="peak", spacing="kept", filter_order=4)
+PAPER_PLACEMENT = SegmentationParams(placement="peak", spacing="kept", filter_order=4, speed_gate=0.0)
 
 
 def test_step_in_one_feature_gives_one_changepoint_at_the_step():
@@ -78,6 +78,32 @@ def test_each_changepoint_names_the_features_that_cut_there(params):
     seg = segment_signature(Signature(t, v, ("PSM1", "PSM2")), params=params)
     assert len(seg.changepoints) == 3
     assert changepoint_features(seg, params) == [(1, 2), (1, 2), (15,)]
+
+
+def minimum_jerk(t: np.ndarray, t0: float, t1: float, a: float, b: float) -> np.ndarray:
+    s = np.clip((t - t0) / (t1 - t0), 0.0, 1.0)
+    return a + (b - a) * (10 * s**3 - 15 * s**4 + 6 * s**5)
+
+
+def test_speed_gate_drops_a_sub_movement_that_starts_inside_a_motion():
+    t, v = still_signature()
+    v[:, 0] = minimum_jerk(t, 5.0, 9.0, 0.05, -0.05)   # PSM1 transport along x, 10 cm in 4 s
+    v[:, 2] = minimum_jerk(t, 7.2, 9.6, 0.08, 0.06)    # its approach descent starts at mid-transport
+    v[:, 15] = np.where(t >= 6.0, 0.1, 0.6)            # PSM2's jaw closes while PSM1 moves fast
+    sig = Signature(t, v, ("PSM1", "PSM2"))
+    off = segment_signature(sig, params=SegmentationParams(speed_gate=0.0))
+    on = segment_signature(sig)
+    inside = lambda cps: [c for c in cps if 6.9 < c < 8.6]  # noqa: E731
+    assert inside(off.candidates)  # the descent's start, where PSM1 is at full speed
+    assert not inside(on.candidates)
+    assert on.speeds.shape == (len(t), 2) and off.speeds is None
+    speed = on.speeds[np.searchsorted(t, on.candidates), 0]
+    jaw = [c for c in on.candidates if abs(c - 6.0) < 0.6]
+    assert jaw and all(s < 0.4 * np.percentile(on.speeds[:, 0], 99) for c, s in zip(on.candidates, speed)
+                       if c not in jaw)  # the jaw's peaks stay, whatever PSM1 does
+    assert 4.5 < on.changepoints[0] < 5.1 and any(abs(c - 6.0) < 0.6 for c in on.changepoints)
+    with pytest.raises(ParameterError, match="speed_gate: keeps peaks placed where the tool is slow"):
+        SegmentationParams(placement="peak").check()
 
 
 def test_quaternion_sign_flip_is_not_a_changepoint():

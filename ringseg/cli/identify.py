@@ -46,6 +46,9 @@ def add_identification_arguments(p: argparse.ArgumentParser) -> None:
                         f"(default {d.placement})")
     p.add_argument("--onset-height", type=float, default=d.onset_height,
                    help=f"crossing height for --placement onset/motion, fraction of the peak (default {d.onset_height})")
+    p.add_argument("--speed-gate", type=float, default=None,
+                   help="a position/orientation peak is a candidate only where its arm's tool is slower than this "
+                        f"fraction of its top speed; 0: off (default {d.speed_gate} with --placement motion, else 0)")
     p.add_argument("--tracks", choices=TRACKS, default=None,
                    help="one timeline over both arms (joint, the paper), one per arm (apart), or per arm only where "
                         f"both tools move at once for more than {100 * d.track_fraction:.0f} %% of the time either moves "
@@ -85,6 +88,8 @@ def params_from_args(args: argparse.Namespace, n_classes: int | None = None, has
     seg = SegmentationParams(alpha=args.alpha, cutoff_hz=args.cutoff_hz, savgol_window=args.window,
                              min_spacing_s=args.min_spacing, spacing=args.spacing, penalty=args.penalty,
                              placement=args.placement, onset_height=args.onset_height,
+                             speed_gate=(args.speed_gate if args.speed_gate is not None
+                                         else SegmentationParams().speed_gate if args.placement == "motion" else 0.0),
                              tracks=args.tracks or ("joint" if bimanual_labels else SegmentationParams().tracks))
     kw = {}
     if n_classes is not None:  # a vocabulary other than ring transfer's six actions
