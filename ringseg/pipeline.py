@@ -25,7 +25,7 @@ from ringseg.features import FeatureParams, SegmentFeatures, segment_features
 from ringseg.fluents import format_atom
 from ringseg.model import ACTIONS, SHORT_ACTIONS, Trace, feature_names
 from ringseg.segmentation import (FluentSource, Segmentation, SegmentationParams, changepoint_features,
-                                  segment_signature)
+                                  segment_signature, tool_speeds)
 from ringseg.tracks import ArmFluents, arm_signature, track_slots
 
 MODES = ("prototype", "unsupervised")
@@ -178,18 +178,23 @@ def segment_trace(trace: Trace, fluents_at: FluentSource | None, params: Identif
     t0 = _time.perf_counter()
     sig = trace.signature(allow_missing=True)
     sp = params.segmentation
-    slots = track_slots(sig, sp.tracks, sp.track_speed_mps, sp.track_fraction, sp.cutoff_hz)
+    speeds = None  # one low-pass of the tool positions serves the track test and the speed gate
+    if sp.tracks == "auto" or sp.speed_gate:
+        speeds = tool_speeds(sig.time, sig.values, sp.cutoff_hz, sp.filter_order)
+    slots = track_slots(sig, sp.tracks, sp.track_speed_mps, sp.track_fraction, sp.cutoff_hz, speeds=speeds)
     shared = _time.perf_counter() - t0  # the signature and the track test: counted once, in the first track
-    out = [_segment_track(trace, sig, fluents_at, params, name, slot) for slot in slots]
+    out = [_segment_track(trace, sig, fluents_at, params, name, slot, speeds) for slot in slots]
     out[0].seconds += shared
     return out
 
 
 def _segment_track(trace: Trace, sig, fluents_at: FluentSource | None, params: IdentifyParams,
-                   name: str | None, slot: int | None) -> TraceSegments:
+                   name: str | None, slot: int | None, speeds: np.ndarray | None = None) -> TraceSegments:
     arm = None if slot is None else sig.arms[slot]
     if arm is not None:
         sig = arm_signature(sig, slot)
+        if speeds is not None:  # the other arm is held still
+            speeds = np.where(np.arange(2) == slot, speeds, 0.0)
         if fluents_at is not None:
             fluents_at = ArmFluents(fluents_at, arm)
     spent = [0.0]
@@ -211,7 +216,7 @@ def _segment_track(trace: Trace, sig, fluents_at: FluentSource | None, params: I
                 spent[0] += _time.perf_counter() - t1
 
         timed.prefetch = prefetch  # type: ignore[attr-defined]
-    seg = segment_signature(sig, timed if fluents_at is not None else None, params.segmentation)
+    seg = segment_signature(sig, timed if fluents_at is not None else None, params.segmentation, speeds)
     bounds = seg.bounds()
     fluents = seg.fluents
     if isinstance(fluents_at, ArmFluents):  # a track's f2: its arm's fluents and the rings on pegs

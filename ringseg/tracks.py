@@ -24,7 +24,7 @@ from ringseg.model import Signature, arm_columns
 from ringseg.segmentation import tool_speeds
 
 def moving_together(time: np.ndarray, values: np.ndarray, speed_mps: float, cutoff_hz: float,
-                    filter_order: int = 2) -> float:
+                    filter_order: int = 2, speeds: np.ndarray | None = None) -> float:
     """The fraction of the time either tool moves during which both do (0 when neither moves, or
     when the trace is too short to low-pass).
 
@@ -33,8 +33,11 @@ def moving_together(time: np.ndarray, values: np.ndarray, speed_mps: float, cuto
         values: (n, 16) signature in its own units (m for positions); NaN positions never move.
         speed_mps: a tool moves when its low-passed speed exceeds this (m/s).
         cutoff_hz: low-pass cut-off applied to the positions first (Hz).
+        speeds: (n, 2) tool speeds (m/s) already computed by
+            :func:`ringseg.segmentation.tool_speeds` for these values and cut-off, or None.
     """
-    speeds = tool_speeds(time, values, cutoff_hz, filter_order)
+    if speeds is None:
+        speeds = tool_speeds(time, values, cutoff_hz, filter_order)
     if speeds is None:  # too short to filter: segmentation names the problem
         return 0.0
     moving = speeds > speed_mps
@@ -43,13 +46,14 @@ def moving_together(time: np.ndarray, values: np.ndarray, speed_mps: float, cuto
 
 
 def track_slots(signature: Signature, tracks: str, speed_mps: float, fraction: float,
-                cutoff_hz: float) -> list[int | None]:
-    """Which tracks to segment: ``[None]`` (one timeline over both arms) or ``[0, 1]`` (per arm slot)."""
+                cutoff_hz: float, speeds: np.ndarray | None = None) -> list[int | None]:
+    """Which tracks to segment: ``[None]`` (one timeline over both arms) or ``[0, 1]`` (per arm slot).
+    ``speeds``: the signature's tool speeds (m/s, :func:`ringseg.segmentation.tool_speeds`), if known."""
     if tracks == "joint":
         return [None]
     if tracks == "apart":
         return [0, 1]
-    together = moving_together(signature.time, signature.values, speed_mps, cutoff_hz)
+    together = moving_together(signature.time, signature.values, speed_mps, cutoff_hz, speeds=speeds)
     return [0, 1] if together > fraction else [None]
 
 
