@@ -238,3 +238,24 @@ def test_identify_a_real_dvrk_bag_without_labels(tmp_path, shared):
     # prototype mode needs the reference execution's labels: a clear error, nothing written
     out2 = tmp_path / "r2.json"
     assert main(["identify", str(bag), "--out", str(out2)]) == 2 and not out2.exists()
+
+
+def test_speed_gate_on_the_command_line(tmp_path, capsys):
+    import argparse
+
+    from ringseg.cli.identify import add_identification_arguments, params_from_args
+
+    ap = argparse.ArgumentParser()
+    add_identification_arguments(ap)
+    assert params_from_args(ap.parse_args([])).segmentation.speed_gate == 0.4
+    assert params_from_args(ap.parse_args(["--speed-gate", "0"])).segmentation.speed_gate == 0.0
+    # the gate needs motion placement: another placement turns its default off, an explicit gate is refused
+    assert params_from_args(ap.parse_args(["--placement", "peak"])).segmentation.speed_gate == 0.0
+    with pytest.raises(ParameterError, match="speed_gate: keeps peaks placed where the tool is slow"):
+        params_from_args(ap.parse_args(["--placement", "peak", "--speed-gate", "0.4"]))
+    bag = tmp_path / "run.bag"
+    bag.write_bytes(b"")  # the options are checked before the recording is read
+    assert main(["identify", str(bag), "--speed-gate", "-1", "--out", str(tmp_path / "r.json")]) == 2
+    assert "speed_gate: expected a fraction of the top speed >= 0" in capsys.readouterr().err
+    assert not (tmp_path / "r.json").exists()
+

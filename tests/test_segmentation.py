@@ -255,7 +255,8 @@ def test_second_derivative_of_a_parabola():
 
 
 @pytest.mark.parametrize("kw", [{"alpha": 0.0}, {"alpha": 1.5}, {"savgol_window": 20}, {"cutoff_hz": -1},
-                                {"spacing": "sometimes"}, {"min_range_jaw_rad": -1.0}])
+                                {"spacing": "sometimes"}, {"min_range_jaw_rad": -1.0}, {"speed_gate": -0.1},
+                                {"speed_gate": float("nan")}, {"placement": "onset"}])
 def test_bad_parameters_raise_before_work(kw):
     with pytest.raises(ParameterError):
         SegmentationParams(**kw).check()
