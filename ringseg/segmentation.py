@@ -364,33 +364,22 @@ def feature_peaks(d2: np.ndarray, params: SegmentationParams, active: np.ndarray
     return out
 
 
-def tool_speeds(time: np.ndarray, values: np.ndarray, cutoff_hz: float, filter_order: int = 2,
-                filtered: np.ndarray | None = None) -> np.ndarray | None:
+def tool_speeds(time: np.ndarray, values: np.ndarray, cutoff_hz: float, filter_order: int = 2) -> np.ndarray | None:
     """(n, 2) each arm slot's tool speed in m/s: the norm of the gradient of its low-passed (zero
     phase, ``cutoff_hz``) x y z columns; zeros for an arm whose positions are not all finite. None
-    when the trace is too short to low-pass. ``values``: (n, 16) signature in its own units.
-    ``filtered``: :func:`preprocess`'s output for these values, when at hand: the low-pass is
-    linear, so the low-passed positions are its columns times their max |value| (no filtering)."""
+    when the trace is too short to low-pass. ``values``: (n, 16) signature in its own units."""
     time = np.asarray(time, dtype=float)
-    values = np.asarray(values, dtype=float)
-    if filtered is None:
-        if len(time) < 2:
-            return None
-        fs = 1.0 / float(np.median(np.diff(time)))
-        sos = lowpass_sos(filter_order, min(cutoff_hz, 0.45 * fs), round(fs, 6))
-        if len(time) <= 3 * (2 * len(sos) + 1):
-            return None
+    if len(time) < 2:
+        return None
+    fs = 1.0 / float(np.median(np.diff(time)))
+    sos = lowpass_sos(filter_order, min(cutoff_hz, 0.45 * fs), round(fs, 6))
+    if len(time) <= 3 * (2 * len(sos) + 1):
+        return None
     out = np.zeros((len(time), 2))
     for slot in (0, 1):
-        cols = arm_columns(slot)
-        p = values[:, cols][:, :3]
-        if not np.isfinite(p).all():
-            continue
-        if filtered is None:
-            p = sosfiltfilt(sos, p, axis=0)
-        else:
-            p = filtered[:, cols][:, :3] * np.abs(p).max(axis=0)
-        out[:, slot] = np.linalg.norm(np.gradient(p, time, axis=0), axis=1)
+        p = np.asarray(values, dtype=float)[:, arm_columns(slot)][:, :3]
+        if np.isfinite(p).all():
+            out[:, slot] = np.linalg.norm(np.gradient(sosfiltfilt(sos, p, axis=0), time, axis=0), axis=1)
     return out
 
 
@@ -534,7 +523,7 @@ def segment_signature(signature: Signature, fluents_at: FluentSource | None = No
     if not params.speed_gate:
         speeds = None
     elif speeds is None:
-        speeds = tool_speeds(time, signature.values, params.cutoff_hz, params.filter_order, filtered)
+        speeds = tool_speeds(time, signature.values, params.cutoff_hz, params.filter_order)
     idx, strength = candidate_peaks(d2, params, active, velocity, speeds)
     cand = time[idx]
     spaced = space_candidates(cand, float(time[0]), float(time[-1]), params, strength)

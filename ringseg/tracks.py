@@ -19,9 +19,11 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+
 from ringseg.fluents import atom_kind
 from ringseg.model import Signature, arm_columns
 from ringseg.segmentation import tool_speeds
+
 
 def moving_together(time: np.ndarray, values: np.ndarray, speed_mps: float, cutoff_hz: float,
                     filter_order: int = 2, speeds: np.ndarray | None = None) -> float:

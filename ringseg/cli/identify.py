@@ -85,12 +85,12 @@ def params_from_args(args: argparse.Namespace, n_classes: int | None = None, has
             split = float(args.split)
         except ValueError:
             raise ParameterError("--split", f"expected auto, seed, extent, otsu, none or seconds, got {args.split!r}") from None
+    d = SegmentationParams()
+    gate = args.speed_gate if args.speed_gate is not None else (d.speed_gate if args.placement == "motion" else 0.0)
     seg = SegmentationParams(alpha=args.alpha, cutoff_hz=args.cutoff_hz, savgol_window=args.window,
                              min_spacing_s=args.min_spacing, spacing=args.spacing, penalty=args.penalty,
-                             placement=args.placement, onset_height=args.onset_height,
-                             speed_gate=(args.speed_gate if args.speed_gate is not None
-                                         else SegmentationParams().speed_gate if args.placement == "motion" else 0.0),
-                             tracks=args.tracks or ("joint" if bimanual_labels else SegmentationParams().tracks))
+                             placement=args.placement, onset_height=args.onset_height, speed_gate=gate,
+                             tracks=args.tracks or ("joint" if bimanual_labels else d.tracks))
     kw = {}
     if n_classes is not None:  # a vocabulary other than ring transfer's six actions
         kw = {"n_clusters_long": n_classes, "n_clusters_short": 0}
