@@ -20,6 +20,7 @@ import numpy as np
 from meshcat.commands import SetObject, SetProperty, SetTransform
 from meshcat.path import Path as MPath
 
+from ringseg.core.colours import BOARD_RGB
 from ringseg.core.errors import InputFileError
 from ringseg.core.model import peg_color
 from viewer.meshes import mesh_geometry, mesh_material, rgb_int
@@ -142,9 +143,10 @@ def environment_commands() -> list[dict[str, Any]]:
 
 
 def board_commands(scene: SceneGeometry) -> list[dict[str, Any]]:
-    """The base plate, the pegs (standing on z = 0) and one node per ring at ``/meshcat/rings/<colour>``."""
+    """The base plate (the twin's board colour, :data:`ringseg.core.colours.BOARD_RGB`), the pegs (standing
+    on z = 0) and one node per ring at ``/meshcat/rings/<colour>``."""
     lx, ly, lz = scene.board_size
-    cmds = [SetObject(mg.Box([lx, ly, lz]), material((0.80, 0.78, 0.72)), _path("board")).lower(),
+    cmds = [SetObject(mg.Box([lx, ly, lz]), material(BOARD_RGB), _path("board")).lower(),
             SetTransform(_translate([0, 0, -lz / 2]), _path("board")).lower()]
     for peg_id, tip in scene.pegs.items():
         tip = np.asarray(tip, dtype=float)

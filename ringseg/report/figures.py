@@ -10,13 +10,12 @@ from __future__ import annotations
 
 import base64
 import io
-import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from ringseg.core.colours import ACTION_COLORS, GROUP_COLORS, OTHER_COLOR
+from ringseg.core.colours import ACTION_COLORS, OTHER_COLOR, group_color
 
 #: A segment of a strip row: (start s, end s, action or group name).
 Span = tuple[float, float, str]
@@ -66,12 +65,6 @@ def _png(fig) -> str:
     fig.savefig(buf, format="png", dpi=90, bbox_inches="tight")
     _plt().close(fig)
     return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
-
-
-def group_color(name: str) -> str:
-    """The colour of a label-free group, from the number its name ends with (``"group 3"``)."""
-    m = re.search(r"(\d+)$", name)
-    return GROUP_COLORS[int(m.group(1)) % len(GROUP_COLORS)] if m else OTHER_COLOR
 
 
 def _strip_row(ax, y: float, row: StripRow) -> None:
