@@ -59,7 +59,9 @@ def _input():
     trace = Trace(time=t, arms=arms, segments=truth)
     ident = (Segment(0, 5, "PSM1", "move_ring"), Segment(5, 12.6, "PSM1", "grasp"),
              Segment(0, 20, "PSM2", "move_center"), Segment(15, 16, "PSM2", EVIL))
-    rep = SimpleNamespace(time=t, rings=rings, jaw_pivot=pivots)
+    status = {c: ["peg:grey0"] * len(t) for c in scene.layout}
+    status["red"] = ["peg:grey2" if x < 1 else "held:PSM1" for x in t]
+    rep = SimpleNamespace(time=t, rings=rings, jaw_pivot=pivots, ring_status=status)
     inp = build_input(f"runs/{EVIL}.bag", trace, scene, rep, ident, 30.0)
     return inp, pivots
 
@@ -107,12 +109,19 @@ def _colour_mask(img: np.ndarray, rgb) -> np.ndarray:
     return (cos > 0.97) & (norm > 0.75 * 255 * np.linalg.norm(ref))
 
 
-def test_screenshot_shows_each_visible_ring_in_its_colour(page):
+def _screenshot(d) -> np.ndarray:
+    """The page as an (h, w, 3) RGB image."""
     import cv2
 
-    d, s = page["driver"], page["state"]
     png = np.frombuffer(d.get_screenshot_as_png(), np.uint8)
-    img = cv2.cvtColor(cv2.imdecode(png, cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
+    return cv2.cvtColor(cv2.imdecode(png, cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
+
+
+def test_screenshot_shows_each_visible_ring_in_its_colour(page):
+    d, s = page["driver"], page["state"]
+    img = _screenshot(d)
+    labels = d.find_element("id", "overlay").rect  # its ring-status lines have a swatch of each ring's colour
+    img[int(labels["y"]):int(labels["y"] + labels["height"]) + 1, int(labels["x"]):int(labels["x"] + labels["width"]) + 1] = 0
     for color, pos in s["rings"].items():
         mask = _colour_mask(img, RGB[color])
         if pos is None:
@@ -253,3 +262,63 @@ def test_error_navigation_and_summary(page):
     text = d.find_element("css selector", "#timeline .summary").text
     assert text == "4 identified segments: 1 misclassified, 2 without a true segment; 2 true: 1 missed"
     d.find_element("tag name", "body").send_keys(Keys.ARROW_RIGHT)
+
+
+def test_trails_follow_the_tool_tips_and_toggle(page):
+    d = page["driver"]
+    s = d.execute_script("return window.ringseg.seek(8.0) && window.ringseg.state()")
+    assert s["trails"]["on"] is True and s["trails"]["seconds"] == 3.0
+    assert s["trails"]["points"] == {"PSM1": 91, "PSM2": 91}  # 3 s at 30 fps, both ends included
+    assert d.find_element("id", "trails-label").text == "tool-tip trails (last 3 s)"
+    view = d.find_element("id", "view").rect
+    box = (slice(int(view["y"]), int(view["y"] + view["height"])), slice(int(view["x"]), int(view["x"] + view["width"])))
+    on = _screenshot(d)[box].astype(int)
+    d.find_element("id", "trails").click()
+    off_state = _state(d)
+    d.execute_script("window.ringseg.viewer.render()")
+    off = _screenshot(d)[box].astype(int)
+    shown = d.execute_script("return ['PSM1', 'PSM2'].map((a) => window.ringseg.viewer.scene_tree"
+                             ".find(['meshcat', 'trails', a]).object.visible)")
+    d.find_element("id", "trails").click()
+    assert off_state["trails"] == {"on": False, "seconds": 3.0, "points": {"PSM1": 0, "PSM2": 0}}
+    assert shown == [False, False] and _state(d)["trails"]["on"] is True
+    changed = (np.abs(on - off).sum(axis=-1) > 30).sum()
+    assert changed > 100, changed  # the trails' own pixels, drawn and then gone
+
+
+def test_time_axis_labels_in_seconds_and_the_cursor_time(page):
+    d = page["driver"]
+    d.execute_script("window.ringseg.seek(12.5)")
+    ticks = d.execute_script(
+        "const tr = document.querySelector('.axis-track').getBoundingClientRect();"
+        "return [...document.querySelectorAll('.axis-track .tick')].map((e) => "
+        "[e.textContent, (e.getBoundingClientRect().left - tr.left) / tr.width])")
+    values = [float(text.removesuffix(" s")) for text, _ in ticks]
+    assert all(text.endswith(" s") for text, _ in ticks) and values[0] == 0.0
+    step = values[1] - values[0]
+    t1 = float(page["input"].motion.time[-1])
+    assert step in (1, 2, 5) and np.allclose(np.diff(values), step) and t1 - step < values[-1] <= t1
+    for (_, frac), v in zip(ticks, values):  # each label sits at its time on the bands' scale
+        assert frac == pytest.approx(v / t1, abs=1e-3)
+    assert d.find_element("css selector", ".axis-track .cursor-time").text == "12.50 s"
+
+
+def test_a_quiet_page_ring_phrases_and_the_scene_warning(page):
+    d, inp = page["driver"], page["input"]
+    gui = "return getComputedStyle(document.querySelector('#view > .dg.main')).display"
+    assert d.execute_script(gui) == "none"  # meshcat's controls wait behind our button
+    d.find_element("id", "scene-controls").click()
+    assert d.execute_script(gui) == "block"
+    d.find_element("id", "scene-controls").click()
+    assert d.execute_script(gui) == "none"
+    # the panel under the 3-D view holds the bands, the legend and the gallery, and nothing else
+    empty = d.execute_script("const b = document.getElementById('bottom');"
+                             "return b.scrollHeight - [...b.children].reduce((h, c) => h + c.offsetHeight, 0)")
+    assert abs(empty) <= 2, empty
+    d.execute_script("window.ringseg.seek(0.5)")
+    assert "red ring on grey peg 2" in d.find_element("id", "ring-status").text
+    d.execute_script("window.ringseg.seek(12.5)")
+    lines = d.find_element("id", "ring-status").text.splitlines()
+    assert lines[0] == "red ring held by PSM1" and "green ring on grey peg 0" in lines
+    assert len(inp.warnings) == 1  # the arms swing past the board's edge: the scene check says so
+    assert [e.text for e in d.find_elements("css selector", "#warnings .warning")] == list(inp.warnings)

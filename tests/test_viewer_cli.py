@@ -66,6 +66,7 @@ def test_page_from_a_replayed_recording_in_chromium(made):
     from twin.kinematics import fk
     from viewer.animation import resample
     from viewer.scene import RGB
+    from viewer.timeline import ring_status_text
 
     missing = browser.available()
     if missing:
@@ -92,6 +93,7 @@ def test_page_from_a_replayed_recording_in_chromium(made):
         d.find_element("id", "perception").click()  # the overlay: the latest snapshot at or before T_SEEK
         with_overlay = json.loads(d.find_element("id", "ringseg-state").get_attribute("textContent"))
         overlay_text = d.find_element("id", "perception-info").text
+        ring_lines = d.find_element("id", "ring-status").text.splitlines()
         errors, requests = browser.console_errors(d), browser.requests_made(d, page.as_uri())
 
     assert errors == []
@@ -122,6 +124,7 @@ def test_page_from_a_replayed_recording_in_chromium(made):
         else:
             assert kind in ("base", "falling"), st
     assert any(st.startswith(("held:", "peg:")) for st in s["ring_status"].values())
+    assert ring_lines == [ring_status_text(c, st) for c, st in s["ring_status"].items()]  # "red ring on red peg"
     # perception overlay at identified changepoints, detected beside true, errors in mm
     starts = sorted({s_["start"] for s_ in result["segments"] if 0 < s_["start"] < CROP_S})
     chosen = [starts[int(i)] for i in np.linspace(0, len(starts) - 1, 3).round().astype(int)]
@@ -171,16 +174,20 @@ def test_bad_inputs_exit_2_with_one_line_and_write_nothing(made, capsys, tmp_pat
     assert not out.exists() and list(tmp_path.glob(".x.html*")) == []
 
 
-def test_real_dvrk_recording_with_one_arm_and_no_labels(tmp_path):
+def test_real_dvrk_recording_with_one_arm_and_no_labels(tmp_path, capsys):
     from conftest import shared_path
 
     bag = shared_path("dvrk", "pitch_exp_traj_01_test_cropped.bag")
     out = tmp_path / "dvrk.html"
     assert main(["view", str(bag), "--out", str(out)]) == 0
+    printed = capsys.readouterr().out.splitlines()
     html = out.read_text(encoding="utf-8")
     model = json.loads(re.search(r'<script type="application/json" id="ringseg-model">(.*?)</script>', html, re.S).group(1))
     assert [a["name"] for a in model["arms"]] == ["PSM1", "PSM2"]  # PSM1 parked at q = 0 as in the twin
-    assert model["timeline"]["bands"] == []  # no labels, no result
+    assert model["timeline"]["bands"] == [] and model["timeline"]["legend"] == []  # no labels, no result
+    # the default scene does not describe this bag's table: the page shows the scene check's warning
+    assert len(model["warnings"]) == 1 and "PSM2's jaw tip goes" in model["warnings"][0]
+    assert "below the board plane" in model["warnings"][0] and model["warnings"][0] in printed
     assert model["animation"]["fps"] == 30.0
     assert model["animation"]["t1"] - model["animation"]["t0"] == pytest.approx(34, abs=1.5)
 

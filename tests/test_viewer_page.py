@@ -152,3 +152,75 @@ def test_result_segments_of_the_recording_asked_for(tmp_path):
         parse_result(obj, "r.json", "z/run.bag")
     with pytest.raises(InputFileError, match=r"segments\[0\]\.arms"):
         parse_result({"segments": [seg("a", 0, "PSM1")]}, "r.json", "a")
+
+
+def _unsupervised_rows(rec: str = "run.bag") -> list[dict]:
+    """An unsupervised result's segments: groups 0..2, named for evaluation except group 2."""
+    names = {0: "move_ring", 1: "grasp", 2: "group2"}
+    return [{"recording": rec, "start": float(k), "end": k + 1.0, "arms": ["PSM1"], "action": names[k % 3],
+             "group": k % 3, "distance": 0.1} for k in range(6)]
+
+
+def test_label_free_groups_get_colours_of_their_own_and_nothing_is_judged():
+    from ringseg.core.colours import ACTION_COLORS, GROUP_COLORS
+    from ringseg.core.errors import InputFileError
+    from viewer.result import parse_result
+
+    notes = {}
+    ident = parse_result({"segments": _unsupervised_rows()}, "r.json", "run.bag", notes=notes)
+    assert [s.action for s in ident] == ["group 0", "group 1", "group 2"] * 2
+    assert notes[("PSM1", 0.0, 1.0)] == "named move_ring for evaluation; distance 0.1"
+    assert notes[("PSM1", 2.0, 3.0)] == "distance 0.1"  # a group left unnamed
+    truth = [Segment(0, 3, "PSM1", "move_ring"), Segment(3, 6, "PSM1", "release")]
+    tl = build_timeline(["PSM1"], ident, truth)
+    assert tl["judged"] is False and tl["groups"] == ["group 0", "group 1", "group 2"]
+    assert {seg["status"] for b in tl["bands"] for seg in b["segments"]} == {"ok"}
+    assert set(tl["counts"]) == {"identified:ok", "true:ok"}
+    assert [g["title"] for g in tl["legend"]] == ["label-free groups", "true actions"]
+    assert tl["legend"][1]["keys"] == ["move_ring", "release"]
+    colours = [tl["colors"][g] for g in tl["groups"]]
+    assert colours == list(GROUP_COLORS[:3]) and not set(colours) & set(ACTION_COLORS.values())
+    assert [g["action"] for g in build_gallery(ident, truth)] == ["group 0", "group 1", "group 2", "move_ring", "release"]
+    assert {i["status"] for g in build_gallery(ident, truth) for i in g["instances"]} == {"ok"}
+    # a prototype result on an unlabelled recording: actions, nothing judged either
+    named = build_timeline(["PSM1"], truth, None)
+    assert named["judged"] is False and named["legend"] == [{"title": "actions", "keys": list(ACTION_COLORS)}]
+    assert build_timeline(["PSM1"], truth, truth)["judged"] is True
+    bad = dict(_unsupervised_rows()[0], group=-1)
+    with pytest.raises(InputFileError, match=r"segments\[0\]\.group"):
+        parse_result({"segments": [bad]}, "r.json", "run.bag")
+
+
+def test_ring_status_reads_as_a_phrase():
+    from viewer.timeline import ring_status_text
+
+    assert ring_status_text("red", "peg:grey2") == "red ring on grey peg 2"
+    assert ring_status_text("blue", "peg:blue") == "blue ring on blue peg"
+    assert ring_status_text("green", "held:PSM1") == "green ring held by PSM1"
+    assert ring_status_text("yellow", "falling") == "yellow ring falling"
+    assert ring_status_text("yellow", "base") == "yellow ring on the board"
+    time = np.arange(3.0)
+    model, _, _ = build_model(PageInput(title="x", motion=Motion(time=time, ring_status={"red": ["base", "held:PSM2", "held:PSM2"]}),
+                                        scene=SCENE, warnings=("warning: scene s.json: PSM1's jaw tip goes below",)))
+    assert model["ring_status"]["red"] == [[0.0, "base", "red ring on the board"], [1.0, "held:PSM2", "red ring held by PSM2"]]
+    assert model["warnings"] == ["warning: scene s.json: PSM1's jaw tip goes below"]
+
+
+def test_the_board_is_drawn_in_the_twins_urdf_colour():
+    import xml.etree.ElementTree as ET
+    from pathlib import Path
+
+    rgba = ET.parse(Path(__file__).parents[1] / "urdf" / "base_plate.urdf").find("material/color").get("rgba")
+    board = msgpack.unpackb(pack_command(board_commands(SCENE)[0]), raw=False)
+    colour = board["object"]["materials"][0]["color"]
+    assert colour == int("".join(f"{round(255 * float(v)):02x}" for v in rgba.split()[:3]), 16)
+
+
+def test_a_twin_page_carries_the_scene_check_and_the_tip_offset():
+    from twin.kinematics import TIP_OFFSET_M
+
+    inp = two_arm_input()  # its PSM1 swings 13 mm past the board's edge
+    assert inp.tip_offset_m == TIP_OFFSET_M
+    assert len(inp.warnings) == 1 and "PSM1's jaw tip leaves the workspace by 13.0 mm" in inp.warnings[0]
+    model, _, _ = build_model(inp)
+    assert model["trail"] == {"seconds": 3.0, "tip_offset": TIP_OFFSET_M} and model["warnings"] == list(inp.warnings)

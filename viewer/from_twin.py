@@ -24,7 +24,7 @@ from ringseg.io.scene import Scene, scene_for_recording
 from ringseg.io.sidecar import with_sidecars
 from ringseg.perception.detect import config_for_scene
 from ringseg.perception.fluents import perceive_fluents
-from twin.kinematics import drawn_joints
+from twin.kinematics import TIP_OFFSET_M, drawn_joints
 from twin.scene_fit import check_scene
 from viewer.animation import MAX_FPS, Motion, resample
 from viewer.page import PageInput, write_page
@@ -100,9 +100,12 @@ def snapshots(rep: ReplayResult, scene: Scene) -> list[Snapshot]:
 
 def build_input(recording: str | Path, trace: Trace, scene: Scene, replay: ReplayResult,
                 identified: Sequence[Segment] | None, fps: float, subtitle: str = "",
-                perception: Sequence[Snapshot] = (), notes: dict | None = None) -> PageInput:
+                perception: Sequence[Snapshot] = (), notes: dict | None = None,
+                warning: str | None | bool = True) -> PageInput:
     """The :class:`PageInput` of a replayed trace (arms from the URDF, rings from the replay), at
-    ``fps`` animation frames per second."""
+    ``fps`` animation frames per second, with the scene check's warning (``twin.scene_fit.check_scene``)
+    when the trace's tools leave the board (``warning``: True computes it, else the check's line or None
+    already computed), and trails at the jaw tips (``twin.kinematics.TIP_OFFSET_M``)."""
     from twin.robot import JAW_PIVOT_LINK, PSM_URDF
 
     time = np.asarray(replay.time, dtype=float)
@@ -124,9 +127,11 @@ def build_input(recording: str | Path, trace: Trace, scene: Scene, replay: Repla
                     jaw_pivot={a: np.asarray(v, float) for a, v in replay.jaw_pivot.items()},
                     rings={c: np.asarray(v, float) for c, v in replay.rings.items()},
                     ring_status=dict(getattr(replay, "ring_status", {}) or {}))
+    if warning is True:
+        warning = check_scene(trace, scene)
     return PageInput(title=Path(recording).name, subtitle=subtitle, motion=motion, scene=scene_geometry(scene),
                      arms=models, identified=identified, truth=trace.segments, fps=fps, perception=perception,
-                     notes=notes)
+                     notes=notes, warnings=(warning,) if warning else (), tip_offset_m=TIP_OFFSET_M)
 
 
 def _check_request(recording: str | Path, out: str | Path, result: str | Path | None,
@@ -161,7 +166,8 @@ def replay_page(recording: str | Path, out: str | Path, *, result: str | Path | 
     without a result). Bad requests raise before any work (:class:`ParameterError` naming the option);
     an existing ``out`` is replaced only with ``overwrite`` (:mod:`ringseg.core.output`).
     ``read_options``: keyword arguments of :func:`read_recording` (a table's column map, its rate).
-    ``warn`` is given the scene check's one line (``twin.scene_fit.check_scene``) when the tools leave the board.
+    ``warn`` is given the scene check's one line (``twin.scene_fit.check_scene``) when the tools leave the
+    board, as soon as the recording is read; the page shows it too.
     """
     if Path(recording).is_dir() and input_kind(Path(recording)) == "jigsaws":
         recording = first_trial(recording)
@@ -172,8 +178,9 @@ def replay_page(recording: str | Path, out: str | Path, *, result: str | Path | 
     stage(f"reading {recording}")
     trace = read_recording(recording, **(read_options or {}))
     scene = scene_for_recording(recording, scene_file)
-    if warn is not None and (w := check_scene(trace, scene)) is not None:
-        warn(w)
+    warning = check_scene(trace, scene)
+    if warn is not None and warning is not None:
+        warn(warning)
     arms = tuple(dict.fromkeys(list(scene.board_from_rcm) + list(trace.arms)))
     notes: dict = {}
     identified = read_result(result, recording, arms, notes) if result else None
@@ -182,6 +189,6 @@ def replay_page(recording: str | Path, out: str | Path, *, result: str | Path | 
     stage("replaying in the twin" + (f", rendering {len(times)} frames" if times else ""))
     rep = replay(trace, scene, render_at=times)
     inp = build_input(recording, trace, scene, rep, identified, fps, subtitle=Path(result).name if result else "",
-                      perception=snapshots(rep, scene) if times else (), notes=notes)
+                      perception=snapshots(rep, scene) if times else (), notes=notes, warning=warning)
     stage(f"writing {out}")
     return write_page(out, inp), inp

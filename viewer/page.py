@@ -37,12 +37,16 @@ from viewer.scene import (
     marker_commands,
     scene_spec,
 )
-from viewer.timeline import arms_in, build_gallery, build_timeline
+from viewer.timeline import arms_in, build_gallery, build_timeline, ring_status_text
 
 ASSETS = Path(__file__).with_name("assets")
 #: The parts of the page's own script, by panel, in the order they run.
-SCRIPTS = ("util.js", "scene.js", "timeline.js", "overlay.js", "perception.js", "gallery.js", "state.js", "main.js")
+SCRIPTS = ("util.js", "scene.js", "timeline.js", "axis.js", "trails.js", "overlay.js", "perception.js", "gallery.js",
+           "state.js", "main.js")
 MESHCAT_JS = Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js"
+#: Seconds of tool-tip path a trail shows: one long action (moving a ring to a peg or to the centre takes
+#: 2-4 s), so the trail holds the path of the action in force and the end of the one before it.
+TRAIL_S = 3.0
 
 
 @dataclass(frozen=True)
@@ -60,6 +64,11 @@ class PageInput:
         fps: animation frame rate (<= 30).
         perception: optional perception snapshots (:mod:`viewer.perception`).
         notes: ``(arm, start, end) -> text`` shown in identified segments' tooltips (distance, fluents).
+        warnings: one-line warnings shown over the 3-D view (the scene check's, when the tools leave the
+            board: :func:`ringseg.io.scene_check.scene_warning`).
+        tip_offset_m: the jaw tip's distance from the jaw pivot along the tool's z axis (m), where the
+            tool-tip trails are drawn (0: at the pivot).
+        trail_s: how many seconds of tool-tip path the trails show (:data:`TRAIL_S`).
     """
 
     title: str
@@ -72,6 +81,9 @@ class PageInput:
     fps: float = MAX_FPS
     perception: Sequence[Snapshot] = ()
     notes: Mapping[tuple[str, float, float], str] | None = None
+    warnings: Sequence[str] = ()
+    tip_offset_m: float = 0.0
+    trail_s: float = TRAIL_S
 
 
 def _ext_default(obj: Any) -> Any:
@@ -165,7 +177,10 @@ def build_model(inp: PageInput) -> tuple[dict[str, Any], list[dict[str, Any]], b
         "timeline": build_timeline(arm_names, inp.identified, inp.truth, inp.notes),
         "gallery": build_gallery(inp.identified, inp.truth),
         "perception": overlay_info,
-        "ring_status": {c: status_runs(inp.motion.time, st) for c, st in inp.motion.ring_status.items()},
+        "ring_status": {c: [[t, st, ring_status_text(c, st)] for t, st in status_runs(inp.motion.time, sts)]
+                        for c, sts in inp.motion.ring_status.items()},
+        "warnings": [str(w) for w in inp.warnings],
+        "trail": {"seconds": float(inp.trail_s), "tip_offset": float(inp.tip_offset_m)},
     }
     return _finite(model), commands, buf
 

@@ -9,6 +9,7 @@ execution's action and is given to every arm of the recording.
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -16,6 +17,7 @@ from typing import Any
 from ringseg.core.errors import InputFileError
 from ringseg.core.model import Segment
 from ringseg.io.jsonfile import read_json
+from viewer.timeline import group_label
 
 
 def _same_file(name: str, recording: str | Path) -> bool:
@@ -40,10 +42,26 @@ def matching_names(names: Sequence[str], recording: str | Path, where: str) -> s
     return by_name
 
 
+_GROUP_NAME = re.compile(r"^group(\d+)$")
+
+
+def result_group(s: dict[str, Any]) -> int | None:
+    """The label-free group of a result segment: its ``"group"`` (an int >= 0), else the number of an
+    action named ``group<N>`` (a group left unnamed), else None (a named action)."""
+    g = s.get("group")
+    if isinstance(g, int) and not isinstance(g, bool) and g >= 0:
+        return g
+    m = _GROUP_NAME.match(str(s.get("action", "")))
+    return int(m.group(1)) if m else None
+
+
 def segment_note(s: dict[str, Any]) -> str:
     """A one-line note of a result segment's ``distance``, ``fluents`` and ``cut`` (the features and
-    fluent changes that made its start) for the timeline's tooltips."""
+    fluent changes that made its start) for the timeline's tooltips; for a group's segment, the action
+    name the group was given for evaluation first."""
     parts = []
+    if result_group(s) is not None and not _GROUP_NAME.match(str(s.get("action", ""))):
+        parts.append(f"named {s['action']} for evaluation")
     if isinstance(s.get("distance"), (int, float)) and not isinstance(s.get("distance"), bool):
         parts.append(f"distance {float(s['distance']):.3g}")
     if isinstance(s.get("fluents"), list):
@@ -85,14 +103,19 @@ def parse_result(obj: Any, where: str, recording: str | Path,
         action = s.get("action")
         if not isinstance(action, str) or not action:
             raise InputFileError(f"{key}.action", f"expected an action id, got {action!r}")
+        g = s.get("group")
+        if g is not None and (isinstance(g, bool) or not isinstance(g, int) or g < 0):
+            raise InputFileError(f"{key}.group", f"expected a group number >= 0, got {g!r}")
         rows.append(s)
     names = sorted({s["recording"] for s in rows})
     chosen = matching_names(names, recording, where)
     out: list[Segment] = []
     for s in rows:
         if s["recording"] in chosen:
+            g = result_group(s)
+            action = s["action"] if g is None else group_label(g)
             for a in s["arms"] or all_arms:
-                out.append(Segment(float(s["start"]), float(s["end"]), a, s["action"]))
+                out.append(Segment(float(s["start"]), float(s["end"]), a, action))
                 if notes is not None:
                     notes[(a, float(s["start"]), float(s["end"]))] = segment_note(s)
     if not out and names:

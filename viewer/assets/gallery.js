@@ -5,6 +5,8 @@
 // ---- gallery ----
 function buildGallery() {
   const g = $("gallery");
+  g.hidden = model.gallery.length === 0;
+  if (tl.groups.length) $("gallery-title").textContent = "gallery: label-free groups" + (hasKind("true") ? ", true actions" : "");
   for (const cls of model.gallery) {
     const box = el("details", "class", null, g);
     box.dataset.action = cls.action;

@@ -13,6 +13,17 @@ function buildControls() {
   $("next-error").addEventListener("click", () => jumpError(1));
   $("prev-error").addEventListener("click", () => jumpError(-1));
   $("next-error").disabled = $("prev-error").disabled = errorStarts.length === 0;
+  if (!tl.judged) document.body.classList.add("unjudged");  // no error vocabulary where nothing is judged
+  const trailBox = $("trails");
+  trailBox.checked = trailsOn;
+  trailBox.disabled = trails.length === 0 || !(trailCfg.seconds > 0);
+  $("trails-label").textContent = "tool-tip trails (last " + trailCfg.seconds + " s)";
+  trailBox.addEventListener("change", () => setTrails(trailBox.checked));
+  // meshcat's own controls (scene tree, settings) stay hidden behind our button
+  $("scene-controls").addEventListener("click", () => {
+    document.body.classList.toggle("meshcat-controls");
+    $("scene-controls").classList.toggle("on", document.body.classList.contains("meshcat-controls"));
+  });
   if (snaps.length) {
     const lab = el("label", "", null, $("controls"));
     const cb = el("input", "", null, lab);
@@ -41,7 +52,9 @@ buildGallery();
 buildControls();
 applyPreset("overview");
 window.addEventListener("hashchange", () => { const h = hashTime(); if (h !== null) seek(h); });
+window.addEventListener("resize", drawTicks);
 resize();
+drawTicks();
 const h = hashTime();
 seek(h !== null && Number.isFinite(h) ? h : t0);
 viewer.render();

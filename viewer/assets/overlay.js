@@ -1,4 +1,4 @@
-// ringseg replay viewer: the labels and ring statuses shown over the 3-D view.
+// ringseg replay viewer: the labels and ring statuses shown over the 3-D view, and the page's warnings.
 // One part of the page's script: viewer/page.py inlines the parts (viewer.page.SCRIPTS) in order
 // inside one function, so they share its scope.
 
@@ -13,6 +13,8 @@ function buildOverlay() {
     el("span", "true", "", row);
   }
   if (Object.keys(model.ring_status || {}).length) el("div", "", null, ov).id = "ring-status";
+  const warn = $("warnings");
+  for (const w of model.warnings || []) el("div", "warning", w, warn);
 }
 function showLabels(labels) {
   for (const arm of tl.arms) {
@@ -25,19 +27,19 @@ function showLabels(labels) {
   }
 }
 
-function statusAt(runs, time) {  // runs: [[start, status], ...] sorted by start
+function statusAt(runs, time, field) {  // runs: [[start, status, text], ...] sorted by start
   let lo = 0, hi = runs.length - 1, k = -1;
   while (lo <= hi) { const m = (lo + hi) >> 1; if (runs[m][0] <= time + 1e-9) { k = m; lo = m + 1; } else hi = m - 1; }
-  return k >= 0 ? runs[k][1] : null;
+  return k >= 0 ? runs[k][field || 1] : null;
 }
 function showRingStatus() {
   const box = $("ring-status");
   if (!box) return;
   box.textContent = "";
   for (const c in (model.ring_status || {})) {
-    const st = statusAt(model.ring_status[c], t);
-    const row = el("span", "ring", null, box);
+    const text = statusAt(model.ring_status[c], t, 2);
+    const row = el("div", "ring", null, box);
     swatch(row, "rgb(" + model.scene.ring_rgb[c].map((v) => Math.round(255 * v)).join(",") + ")");
-    row.appendChild(document.createTextNode(st === null ? "?" : st));
+    row.appendChild(document.createTextNode(text === null ? c + " ring: not known yet" : text));
   }
 }

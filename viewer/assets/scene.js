@@ -136,6 +136,8 @@ function seek(time) {
   $("slider").value = t;
   $("time").textContent = t.toFixed(2) + " s";
   cursor.style.left = (100 * (t - t0) / Math.max(1e-9, t1 - t0)) + "%";
+  showAxisCursor();
+  showTrails();
   keepCursorInView();
   showLabels(writeState());
   showRingStatus();

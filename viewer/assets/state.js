@@ -18,13 +18,16 @@ function writeState() {
   for (const arm of tl.arms) { labels[arm] = labelAt(mainKind, arm, t); if (hasKind("true")) truth[arm] = labelAt("true", arm, t); }
   const ringsShown = {}, ringStatus = {};
   for (const c in (model.ring_status || {})) ringStatus[c] = statusAt(model.ring_status[c], t);
+  const trailPoints = {};
+  for (const tr of trails) trailPoints[tr.arm] = tr.node.object.visible ? tr.count : 0;
   for (const r of rings) ringsShown[r.color] = r.node.object.visible ? r.node.object.position.toArray() : null;
   stateEl.textContent = JSON.stringify({ ready: true, t: t, labels: labels, true_labels: truth,
     jaw_pivot: jawPivots(), rings: ringsShown, ring_status: ringStatus, playing: playing, ready_ms: readyMs,
-    perception: snapShown >= 0 ? snaps[snapShown].t : null });
+    perception: snapShown >= 0 ? snaps[snapShown].t : null, trails: { on: trailsOn, seconds: trailCfg.seconds,
+      points: trailPoints } });
   return labels;
 }
 
 // ---- hooks for tools and tests ----
 window.ringseg = { seek: (x) => { seek(x); viewer.render(); return writeState(); }, play: () => setPlaying(true),
-  pause: () => setPlaying(false), camera: applyPreset, project: project, viewer: viewer, state: () => JSON.parse(stateEl.textContent) };
+  pause: () => setPlaying(false), trails: setTrails, camera: applyPreset, project: project, viewer: viewer, state: () => JSON.parse(stateEl.textContent) };

@@ -57,16 +57,24 @@ function buildTimeline() {
     lanes.appendChild(row);
   }
   const legend = el("div", "legend");
-  for (const a in tl.colors) {
-    const k = el("span", "key", null, legend);
-    swatch(k, tl.colors[a]);
-    k.appendChild(document.createTextNode(a));
+  for (const part of tl.legend) {
+    const box = el("span", "legend-part", null, legend);
+    box.dataset.title = part.title;
+    el("span", "legend-title", part.title + ":", box);
+    for (const a of part.keys) {
+      const k = el("span", "key", null, box);
+      swatch(k, tl.colors[a]);
+      k.appendChild(document.createTextNode(a));
+    }
   }
-  for (const [cls, text] of [["misclassified", "misclassified"], ["missed", "missed"], ["unmatched", "no true segment"]]) {
-    const k = el("span", "key", null, legend);
-    swatch(k, null, "seg " + cls);
-    k.appendChild(document.createTextNode(text));
+  if (tl.judged) {  // error marks only where identified actions were compared with true ones
+    for (const [cls, text] of [["misclassified", "misclassified"], ["missed", "missed"], ["unmatched", "no true segment"]]) {
+      const k = el("span", "key", null, legend);
+      swatch(k, null, "seg " + cls);
+      k.appendChild(document.createTextNode(text));
+    }
   }
+  lanes.appendChild(axisRow(span));
   const cursorLane = document.createElement("div");
   cursorLane.className = "cursor-lane";
   cursorLane.appendChild(cursor);
@@ -81,6 +89,7 @@ let zoom = 1;
 function setZoom(z) {
   zoom = Math.max(1, Number(z) || 1);
   timeline.querySelector(".lanes").style.width = (100 * zoom) + "%";
+  drawTicks();
   keepCursorInView(true);
 }
 function keepCursorInView(center) {
@@ -101,14 +110,20 @@ function jumpError(dir) {
   setPlaying(false); playlist = null;
   seek(next);
 }
-function summary() {
+function summary() {  // what can be judged: errors only where identified actions meet true ones
   const c = tl.counts || {}, parts = [];
   const n = (k) => c[k] || 0;
-  const ident = Object.keys(c).filter((k) => k.startsWith("identified:")).reduce((a, k) => a + c[k], 0);
-  if (ident) parts.push(ident + " identified segments: " + n("identified:misclassified") + " misclassified, " +
-    n("identified:unmatched") + " without a true segment");
-  const truth = Object.keys(c).filter((k) => k.startsWith("true:")).reduce((a, k) => a + c[k], 0);
-  if (truth) parts.push(truth + " true: " + n("true:missed") + " missed");
+  const total = (kind) => Object.keys(c).filter((k) => k.startsWith(kind + ":")).reduce((a, k) => a + c[k], 0);
+  const ident = total("identified"), truth = total("true");
+  if (tl.judged) {
+    parts.push(ident + " identified segments: " + n("identified:misclassified") + " misclassified, " +
+      n("identified:unmatched") + " without a true segment");
+    parts.push(truth + " true: " + n("true:missed") + " missed");
+  } else {
+    if (ident) parts.push(ident + " identified segments" + (tl.groups.length ? " in " + tl.groups.length +
+      " label-free groups (not action names, so not compared with true actions)" : " (no true labels to compare with)"));
+    if (truth) parts.push(truth + " true segments");
+  }
   return parts.join("; ");
 }
 
