@@ -6,7 +6,8 @@ Makes a two-arm trace (joints at ``--rate`` Hz inside the PSM limits, jaws, ~1 s
 arm, true labels with some disagreement), computes the jaw pivots with the twin's FK (or, with
 ``--replay``, runs the twin's full PyBullet replay), writes the page and loads it 3 times in headless
 Chromium. Baseline in the same process: the same animation in meshcat's own clip format (one dict per
-key frame), serialised with msgpack. Acceptance: <= 25 MB and ready <= 3 s.
+key frame), serialised with msgpack. Acceptance: page <= 10 MB and ready (navigation start to the first
+frame drawn, the page's own clock) <= 1 s median, with the arms' meshes, trails and time axis in.
 """
 
 from __future__ import annotations
@@ -93,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
 
     print(f"recording: {args.minutes:g} min, {len(trace.time)} samples at {args.rate:g} Hz, 2 arms, "
           f"{len(ident)} identified + {len(trace.segments)} true segments; poses by {how} in {t_replay:.1f} s")
-    print(f"page: {size_mb:.2f} MB (limit 25), built in {t_build:.2f} s, animation at {args.fps:g} fps")
+    print(f"page: {size_mb:.2f} MB (limit 10), built in {t_build:.2f} s, animation at {args.fps:g} fps")
     print(f"baseline, meshcat clip format at the same fps (msgpack, not base64): {baseline:.2f} MB "
           f"(built in {t_base:.1f} s); ratio page/baseline = {size_mb / baseline:.2f}")
     missing = browser.available()
@@ -118,9 +119,9 @@ def main(argv: list[str] | None = None) -> int:
                     print("console errors:", json.dumps(errors)[:500])
                     return 1
     print(f"ready in headless Chromium (navigation start -> first frame drawn, {args.loads} loads): "
-          f"median {statistics.median(ready):.2f} s, max {max(ready):.2f} s (limit 3); "
+          f"median {statistics.median(ready):.2f} s (limit 1), max {max(ready):.2f} s; "
           f"wall time of the load as the driver sees it, median {statistics.median(wall):.2f} s")
-    ok = size_mb <= 25 and max(max(ready), max(wall)) <= 3  # the stricter of the two clocks
+    ok = size_mb <= 10 and statistics.median(ready) <= 1.0
     print("acceptance:", "PASS" if ok else "FAIL")
     return 0 if ok else 1
 
