@@ -97,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
     from twin.clip_views import check_view
     from twin.replay import replay
     from viewer.result import read_result
-    from viewer.timeline import ACTION_COLORS, labels_at
+    from viewer.timeline import class_color, labels_at
 
     if (args.gallery is None) == (args.out is None):
         raise ParameterError("--out", "expected --out FILE for one clip, or --gallery DIR (not both)")
@@ -108,6 +108,7 @@ def run(args: argparse.Namespace) -> int:
     check_view(args.view, scene)
     arms = [a for a in scene.arms if a in trace.arms]
     segments = read_result(args.result, args.recording, all_arms=arms or list(scene.arms))
+    colors = {s.action: class_color(s.action) for s in segments}  # actions, or an unsupervised result's groups
     t0, t1 = float(trace.time[0]), float(trace.time[-1])
     if args.gallery is not None:
         folder = Path(args.gallery)
@@ -134,7 +135,7 @@ def run(args: argparse.Namespace) -> int:
 
     with ClipRenderer(trace, scene, replayed, args.view) as renderer:
         if args.gallery is None:
-            n = write_video(args.out, progress(clip_frames(renderer, times[0], labeller(spans[0][2]), ACTION_COLORS),
+            n = write_video(args.out, progress(clip_frames(renderer, times[0], labeller(spans[0][2]), colors),
                                                desc="frames", total=len(times[0])))
             print(f"wrote {args.out}: {n} frames ({n / 30:.2f} s at 30 fps) of {spans[0][0]:.2f}-{spans[0][1]:.2f} s, "
                   f"view {args.view}")
@@ -144,7 +145,7 @@ def run(args: argparse.Namespace) -> int:
             clips = []
             for k, ((_, _, seg), ts) in enumerate(progress(list(zip(spans, times)), desc="clips", total=len(spans))):
                 name = f"{k:03d}_{_slug(seg.action)}_{_slug(seg.arm)}.webm"
-                write_video(tmp / name, clip_frames(renderer, ts, labeller(seg), ACTION_COLORS))
+                write_video(tmp / name, clip_frames(renderer, ts, labeller(seg), colors))
                 clips.append((name, seg))
             # renamed onto DIR when complete (an empty DIR is replaced)
             write_text(tmp / "index.html", gallery_index(f"{Path(args.recording).name}: identified actions", clips))
