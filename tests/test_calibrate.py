@@ -56,10 +56,10 @@ def workspace_error_mm(est, truth) -> float:
     return float(1000 * np.linalg.norm(local @ a[:3, :3].T + a[:3, 3] - pts, axis=1).max())
 
 
-def setup(tmp_path, beta=None, joint_noise=0.0):
+def setup(tmp_path, beta=None, joint_noise=0.0, drift_at_touch=False, seed=1):
     truth = true_scene()
     trace, spans = touching_trace(truth, ARM, [truth.peg_tip(p) for p in PEGS], noise_beta=beta,
-                                  joint_noise=joint_noise, seed=1)
+                                  joint_noise=joint_noise, drift_at_touch=drift_at_touch, seed=seed)
     bag = write_recording(trace, tmp_path / "touch.bag")
     guess = tmp_path / "guess.scene.json"
     write_scene(perturbed(truth), guess)
@@ -94,19 +94,33 @@ def test_touches_of_four_pegs_recover_the_rcm_pose(tmp_path, capsys):
                  "--overwrite"]) == 0
 
 
-@pytest.mark.parametrize("beta, joint_noise, bound_mm", [(None, 2e-3, 2.0), (0.01, 0.0, 3.0)])
-def test_with_noise(tmp_path, beta, joint_noise, bound_mm):
-    """White encoder noise (2 mrad on every joint, 2 um on the insertion): within 2 mm at the RCM and over
-    the board. Test B's slow drift at its smallest beta (about 1 mm and 1 degree, not averaged out by a
-    touch's span): within 3 mm; four points 45 to 135 mm apart leave a rotation error of about 1 mm / 45 mm."""
-    truth, bag, guess, touch = setup(tmp_path, beta=beta, joint_noise=joint_noise)
+@pytest.mark.parametrize("seed", range(5))
+def test_with_the_twins_noise(tmp_path, seed):
+    """The operator's drift of Test B (beta 0.01, about 1 mm and 1 degree; it turns the tool about its
+    tip while the tip rests on a peg) and white encoder noise (2 mrad on every joint, 2 um on the
+    insertion): touch file and --auto both within 2 mm and 2 mrad at the RCM and over the board."""
+    truth, bag, guess, touch = setup(tmp_path, beta=0.01, joint_noise=2e-3, seed=seed)
+    true = truth.board_from_rcm[ARM]
+    for how in (["--touch", str(touch)], ["--auto"]):
+        out = tmp_path / f"run{len(how)}.scene.json"
+        assert main(["calibrate", str(bag), *how, "--scene", str(guess), "--out", str(out)]) == 0
+        est = load_scene(out).board_from_rcm[ARM]
+        mm, mrad = pose_error(est, true)
+        print(f"seed {seed} {how[0]}: RCM error {mm:.3f} mm {mrad:.3f} mrad; workspace error {workspace_error_mm(est, true):.3f} mm")
+        assert mm < 2.0 and mrad < 2.0 and workspace_error_mm(est, true) < 2.0
+
+
+def test_a_drift_the_touch_cannot_see(tmp_path):
+    """Test B's drift kept on the recorded tip through the touches (a slow measurement drift, about
+    1 mm per axis, constant over a touch's span): the tip is 1-3 mm off each peg, differently at each
+    touch, and four points 45 to 135 mm apart turn that into about 20 mrad (1 mm over 45 mm), 140 mm
+    below the RCM: within 3 mm there, and each residual is reported."""
+    truth, bag, guess, touch = setup(tmp_path, beta=0.01, drift_at_touch=True)
     out = tmp_path / "run.scene.json"
     assert main(["calibrate", str(bag), "--touch", str(touch), "--scene", str(guess), "--out", str(out)]) == 0
     est, true = load_scene(out).board_from_rcm[ARM], truth.board_from_rcm[ARM]
     mm, mrad = pose_error(est, true)
-    print(f"noise beta={beta} joints={joint_noise}: RCM error {mm:.2f} mm {mrad:.2f} mrad; "
-          f"workspace error {workspace_error_mm(est, true):.2f} mm")
-    assert mm < bound_mm and workspace_error_mm(est, true) < bound_mm
+    assert 1.0 < mm < 3.0 and 10.0 < mrad < 30.0 and workspace_error_mm(est, true) < 3.0
 
 
 def test_auto_finds_the_touches(tmp_path, capsys):

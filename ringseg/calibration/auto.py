@@ -30,14 +30,19 @@ GATE_M = 0.03
 def still_spans(tips: np.ndarray, time: np.ndarray, speed_mps: float = STILL_SPEED_MPS,
                 min_s: float = MIN_STILL_S) -> list[tuple[float, float]]:
     """(start, end) spans (s) in which the tip ``tips`` (n, 3) m on ``time`` (n,) s moves slower than
-    ``speed_mps`` for at least ``min_s``; speeds over a 0.2 s window (noise averaged out)."""
+    ``speed_mps`` for at least ``min_s``. The speed is the least-squares slope of the tip over ``min_s``
+    (a still lasts that long; a Savitzky-Golay first derivative of order 1): white sensor noise of
+    sigma m per sample leaves about 3.5 sigma / (min_s^1.5 rate^0.5) m/s per axis on it (0.3 mm/s for
+    0.3 mm at 100 Hz), where a 0.2 s central difference leaves 7 sigma per second (2.1 mm/s)."""
+    from scipy.signal import savgol_filter
+
     n = len(time)
     if n < 3:
         return []
     dt = float(np.median(np.diff(time)))
-    w = max(1, int(round(0.1 / dt)))
-    lo, hi = np.clip(np.arange(n) - w, 0, n - 1), np.clip(np.arange(n) + w, 0, n - 1)
-    speed = np.linalg.norm(tips[hi] - tips[lo], axis=1) / np.maximum(time[hi] - time[lo], dt)
+    w = min(2 * int(round(min_s / dt / 2)) + 1, n if n % 2 else n - 1)
+    speed = np.linalg.norm(savgol_filter(np.asarray(tips, dtype=float), max(w, 3), 1, deriv=1, delta=dt,
+                                         axis=0, mode="interp"), axis=1)
     still = speed < speed_mps
     spans, i = [], 0
     while i < n:
