@@ -87,7 +87,9 @@ def test_touches_of_four_pegs_recover_the_rcm_pose(tmp_path, capsys):
     print("no noise: RCM error %.2g mm %.2g mrad" % (mm, mrad))
     assert mm < 1.0 and mrad < 1.0
     text = capsys.readouterr().out
-    assert "residual" in text and "grey2" in text and "scene check: the tools stay" in text
+    assert "residual" in text and "grey2" in text
+    assert "scene check (PSM2 calibrated from " in text and "(4 points, residual RMS 0.00 mm, at most 0.00 mm at" in text
+    assert load_scene(out).calibration[ARM]["points"] == 4 and load_scene(out).calibration[ARM]["from"] == str(bag)
     # never overwritten without --overwrite
     assert main(["calibrate", str(bag), "--touch", str(touch), "--scene", str(guess), "--out", str(out)]) == 2
     assert main(["calibrate", str(bag), "--touch", str(touch), "--scene", str(guess), "--out", str(out),
@@ -131,6 +133,17 @@ def test_auto_finds_the_touches(tmp_path, capsys):
     assert "found 4 touches" in text and all(p in text for p in PEGS)
     mm, mrad = pose_error(load_scene(out).board_from_rcm[ARM], truth.board_from_rcm[ARM])
     assert mm < 1.0 and mrad < 1.0
+
+
+def test_auto_on_the_real_bag_gives_the_reason(tmp_path, shared, capsys):
+    """The real dVRK bag is an excitation trajectory, its tool never rests: --auto says so in one line
+    (the arm and its longest slow span), exit 2, nothing written."""
+    bag = shared("dvrk", "pitch_exp_traj_01_test_cropped.bag")
+    out = tmp_path / "a.scene.json"
+    assert main(["calibrate", str(bag), "--auto", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "--auto found no touch: PSM2 is never still: slower than 3 mm/s for at most 0.38 s at a time" in err
+    assert "\n" not in err and not out.exists()
 
 
 def test_collinear_points_and_a_wrong_point_are_refused(tmp_path, capsys):

@@ -7,7 +7,7 @@ import numpy as np
 
 from ringseg.core.model import Trace
 from ringseg.io.scene import Scene
-from ringseg.io.scene_check import MARGIN_M, excursions, scene_warning
+from ringseg.io.scene_check import MARGIN_M, calibration_note, excursions, scene_warning
 from twin.kinematics import TIP_OFFSET_M, fk, tip_from_pivot
 
 
@@ -45,8 +45,10 @@ def check_scene(trace: Trace, scene: Scene) -> str | None:
 
 def scene_check(trace: Trace, scene: Scene) -> dict:
     """What ``ringseg info`` shows: the scene file, its warning (None when the tools stay within the
-    margin) and each arm's worst excursions below the board and out of the workspace (mm)."""
+    margin), how each checked arm's pose was obtained (its calibration's residuals, or not calibrated),
+    and each arm's worst excursions below the board and out of the workspace (mm)."""
     tips = tips_in_board(trace, scene)
     return {"scene": scene.source, "margin_mm": 1000 * MARGIN_M, "warning": scene_warning(scene, tips, trace.time),
+            "calibration": calibration_note(scene, tips) if scene.calibration else None,
             "arms": {e.arm: {"below_board_mm": round(1000 * e.below_m, 2), "outside_workspace_mm": round(1000 * e.outside_m, 2)}
                      for e in excursions(scene, tips, trace.time)}}

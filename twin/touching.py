@@ -37,7 +37,6 @@ def touching_trace(scene: Scene, arm: str, points: Sequence[np.ndarray], rate: f
     offset = R[:, 2] * TIP_OFFSET_M   # the pivot sits this far behind the tip
     up = np.array([0.0, 0.0, lift_m])
     start = ArmState(pts[0] + up - offset, R, JAW_CLOSED_RAD / 2)
-    m, h = samples(move_s, rate), samples(hold_s, rate)
     subs, spans, downs, t = [], [], [], 0.5
     here = pts[0] + up
     for k, p in enumerate(pts):

@@ -27,35 +27,35 @@ MIN_STILL_S = 0.5
 GATE_M = 0.03
 
 
-def still_spans(tips: np.ndarray, time: np.ndarray, speed_mps: float = STILL_SPEED_MPS,
-                min_s: float = MIN_STILL_S) -> list[tuple[float, float]]:
-    """(start, end) spans (s) in which the tip ``tips`` (n, 3) m on ``time`` (n,) s moves slower than
-    ``speed_mps`` for at least ``min_s``. The speed is the least-squares slope of the tip over ``min_s``
-    (a still lasts that long; a Savitzky-Golay first derivative of order 1): white sensor noise of
-    sigma m per sample leaves about 3.5 sigma / (min_s^1.5 rate^0.5) m/s per axis on it (0.3 mm/s for
-    0.3 mm at 100 Hz), where a 0.2 s central difference leaves 7 sigma per second (2.1 mm/s)."""
+def tip_speed(tips: np.ndarray, time: np.ndarray, min_s: float = MIN_STILL_S) -> np.ndarray:
+    """(n,) speed (m/s) of the tip ``tips`` (n, 3) m on ``time`` (n,) s: its least-squares slope over
+    ``min_s`` (a still lasts that long; a Savitzky-Golay first derivative of order 1). White sensor
+    noise of sigma m per sample leaves about 3.5 sigma / (min_s^1.5 rate^0.5) m/s per axis on it
+    (0.3 mm/s for 0.3 mm at 100 Hz), where a 0.2 s central difference leaves 7 sigma per second (2.1 mm/s)."""
     from scipy.signal import savgol_filter
 
     n = len(time)
-    if n < 3:
-        return []
     dt = float(np.median(np.diff(time)))
-    w = min(2 * int(round(min_s / dt / 2)) + 1, n if n % 2 else n - 1)
-    speed = np.linalg.norm(savgol_filter(np.asarray(tips, dtype=float), max(w, 3), 1, deriv=1, delta=dt,
-                                         axis=0, mode="interp"), axis=1)
-    still = speed < speed_mps
-    spans, i = [], 0
-    while i < n:
-        if still[i]:
-            j = i
-            while j + 1 < n and still[j + 1]:
-                j += 1
-            if time[j] - time[i] >= min_s:
-                spans.append((float(time[i]), float(time[j])))
-            i = j + 1
-        else:
-            i += 1
-    return spans
+    w = max(3, min(2 * round(min_s / dt / 2) + 1, n if n % 2 else n - 1))
+    return np.linalg.norm(savgol_filter(np.asarray(tips, dtype=float), w, 1, deriv=1, delta=dt, axis=0,
+                                        mode="interp"), axis=1)
+
+
+def slow_runs(tips: np.ndarray, time: np.ndarray, speed_mps: float = STILL_SPEED_MPS,
+              window_s: float = MIN_STILL_S) -> list[tuple[float, float]]:
+    """Every (start, end) span (s) of consecutive samples at which the tip ``tips`` (n, 3) m on
+    ``time`` (n,) s moves slower than ``speed_mps`` (:func:`tip_speed` over ``window_s``)."""
+    if len(time) < 3:
+        return []
+    still = np.concatenate([[False], tip_speed(tips, time, window_s) < speed_mps, [False]])
+    edges = np.flatnonzero(np.diff(still.astype(int)))
+    return [(float(time[a]), float(time[b - 1])) for a, b in zip(edges[::2], edges[1::2])]
+
+
+def still_spans(tips: np.ndarray, time: np.ndarray, speed_mps: float = STILL_SPEED_MPS,
+                min_s: float = MIN_STILL_S) -> list[tuple[float, float]]:
+    """The :func:`slow_runs` of the tip ``tips`` (n, 3) m on ``time`` (n,) s lasting at least ``min_s``."""
+    return [(a, b) for a, b in slow_runs(tips, time, speed_mps, min_s) if b - a >= min_s]
 
 
 def find_touches(scene: Scene, tips_rcm: Mapping[str, np.ndarray], time: np.ndarray,
@@ -90,3 +90,24 @@ def find_touches(scene: Scene, tips_rcm: Mapping[str, np.ndarray], time: np.ndar
                 T, _ = rigid_fit(meds[list(match)], P[list(match.values())])
         out += [Touch(spans[s][0], spans[s][1], names[k], arm) for s, k in sorted(match.items())]
     return out
+
+
+def no_touch_reason(scene: Scene, tips_rcm: Mapping[str, np.ndarray], time: np.ndarray,
+                    gate_m: float = GATE_M) -> str:
+    """Why :func:`find_touches` finds no touch, per arm, in one line: never still (with its slowest
+    speed), or still only away from the scene's points (with the nearest distance under the scene's pose)."""
+    P = np.array(list(scene_points(scene).values()))
+    parts = []
+    for arm, tips in tips_rcm.items():
+        spans = still_spans(tips, time)
+        if not spans:
+            longest = max((b - a for a, b in slow_runs(tips, time)), default=0.0)
+            parts.append(f"{arm} is never still: slower than {1000 * STILL_SPEED_MPS:.0f} mm/s for at most "
+                         f"{longest:.2f} s at a time (a touch rests {MIN_STILL_S} s or more)")
+            continue
+        T = np.asarray(scene.board_from_rcm[arm], dtype=float)
+        meds = np.array([np.median(tips[(time >= a) & (time <= b)], axis=0) for a, b in spans]) @ T[:3, :3].T + T[:3, 3]
+        near = 1000 * float(np.linalg.norm(meds[:, None, :] - P[None], axis=2).min())
+        parts.append(f"{arm} is still {len(spans)} times, at best {near:.0f} mm from a point of the scene "
+                     f"(a touch is within {1000 * gate_m:.0f} mm)")
+    return "; ".join(parts)

@@ -112,7 +112,8 @@ def calibrate(scene: Scene, tips_rcm: Mapping[str, np.ndarray], time: np.ndarray
               max_residual_m: float = MAX_RESIDUAL_M, where: str = "calibrate") -> tuple[Scene, list[PointFit]]:
     """``scene`` with each touched arm's ``board_from_rcm`` solved by least-squares rigid registration of
     its touched jaw tips (``tips_rcm``: arm -> (n, 3) RCM frame, m, on ``time`` (n,) s) onto the
-    touched points; and each point's residual. :class:`CalibrationError` (one line naming the worst
+    touched points; and each point's residual. Each solved arm's record (``Scene.calibration``) names
+    ``where`` (the recording) and its residuals. :class:`CalibrationError` (one line naming the worst
     point) for fewer than 3 non-collinear points of an arm, or a residual over ``max_residual_m``."""
     by_arm: dict[str, list[tuple[Touch, np.ndarray, np.ndarray]]] = {}
     for tch in touches:
@@ -141,4 +142,11 @@ def calibrate(scene: Scene, tips_rcm: Mapping[str, np.ndarray], time: np.ndarray
         raise CalibrationError(where, f"{worst.arm} touch of {worst.point} at {worst.start:.2f}-{worst.end:.2f} s "
                                f"is {1000 * worst.residual_m:.1f} mm from the fit (bound {1000 * max_residual_m:.0f} mm): "
                                "a wrong point or span, or the tool was not on it")
-    return dataclasses.replace(scene, board_from_rcm=poses), fits
+    records = dict(scene.calibration)
+    for arm in by_arm:
+        mine = [f for f in fits if f.arm == arm]
+        w = max(mine, key=lambda f: f.residual_m)
+        records[arm] = {"from": where, "points": len(mine),
+                        "residual_rms_mm": round(1000 * float(np.sqrt(np.mean([f.residual_m ** 2 for f in mine]))), 3),
+                        "residual_max_mm": round(1000 * w.residual_m, 3), "worst": w.point}
+    return dataclasses.replace(scene, board_from_rcm=poses, calibration=records), fits

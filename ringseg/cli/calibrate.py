@@ -27,7 +27,7 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
     from scipy.spatial.transform import Rotation
 
-    from ringseg.calibration.auto import find_touches
+    from ringseg.calibration.auto import find_touches, no_touch_reason
     from ringseg.calibration.touches import CalibrationError, calibrate, read_touches
     from ringseg.core.output import check_output_file
     from ringseg.io.recording import read_recording
@@ -45,6 +45,9 @@ def run(args: argparse.Namespace) -> int:
         raise CalibrationError(args.recording, "no arm of the scene has joints or an RCM-frame pose in the recording")
     if touches is None:
         touches = find_touches(scene, tips, trace.time)
+        if not touches:
+            raise CalibrationError(args.recording, "--auto found no touch: " + no_touch_reason(scene, tips, trace.time)
+                                   + "; record the tool resting on 3 or more pegs or corners, or give --touch")
         print(f"found {len(touches)} touches: " + ", ".join(f"{t.arm} {t.point} {t.start:.2f}-{t.end:.2f} s" for t in touches))
     new, fits = calibrate(scene, tips, trace.time, touches, where=str(args.recording))
     for f in fits:
@@ -58,8 +61,11 @@ def run(args: argparse.Namespace) -> int:
               f"residual RMS {rms:.2f} mm")
     write_scene(new, out)
     from ringseg.io.scene import load_scene
+    from ringseg.io.scene_check import calibration_note
 
-    warning = check_scene(trace, load_scene(out))
-    print(warning if warning else f"scene check: the tools stay on the board and in the workspace -> {out}")
+    written = load_scene(out)
+    warning = check_scene(trace, written)
+    print(warning if warning else f"scene check ({calibration_note(written, sorted(written.calibration))}): "
+          f"the tools stay on the board and in the workspace -> {out}")
     print(f"wrote {out}")
     return 0

@@ -110,7 +110,8 @@ def format_description(d: dict[str, Any]) -> str:
         if sc["warning"]:
             lines.append(sc["warning"])
         elif sc["arms"]:
-            lines.append(f"scene {sc['scene']}: the tools stay on the board and in the workspace "
+            how = f" ({sc['calibration']})" if sc.get("calibration") else ""
+            lines.append(f"scene {sc['scene']}{how}: the tools stay on the board and in the workspace "
                          f"(margin {sc['margin_mm']:.0f} mm)")
     if d.get("note"):
         lines += ["", f"note: {d['note']}"]

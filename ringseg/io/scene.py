@@ -8,6 +8,8 @@ File format (JSON, ``format: "ringseg-scene/1"``; see docs/twin.md)::
      "rings": {"radius_m": 0.015, "tube_radius_m": 0.002,
                "layout": {"red": "grey0", "blue": [x, y], ...}},  # a peg id or a place on the base
      "arms": {"PSM1": {"board_from_rcm": 4x4 rows}, "PSM2": {...}},
+     # an arm solved by ``ringseg calibrate`` also has "calibration": {"from": recording, "points": n,
+     #   "residual_rms_mm": x, "residual_max_mm": x, "worst": point name}
      "camera": {"width": 640, "height": 480, "fx": ..., "fy": ..., "cx": ..., "cy": ...,
                 "board_from_camera": 4x4 rows (OpenCV axes: x right, y down, z forward)}}
 
@@ -45,6 +47,9 @@ class Scene:
         layout: ring colour -> the peg id it starts on, or an (x, y) place on the base.
         board_from_rcm: arm -> (4, 4) pose of the PSM's remote centre of motion.
         camera: colour (and aligned depth) intrinsics; ``board_from_camera`` (4, 4) its pose.
+        calibration: arm -> how its ``board_from_rcm`` was calibrated (the file's
+            ``arms.<arm>.calibration``: from, points, residual_rms_mm, residual_max_mm, worst); arms
+            without one were given, not calibrated.
     """
 
     plate_size: tuple[float, float, float]
@@ -58,6 +63,7 @@ class Scene:
     camera: CameraIntrinsics
     board_from_camera: np.ndarray
     source: str = field(default="<memory>")
+    calibration: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
 
     @property
     def rr(self) -> float:
@@ -108,7 +114,9 @@ class Scene:
             "rings": {"radius_m": self.ring_radius, "tube_radius_m": self.tube_radius,
                       "layout": {c: (w if isinstance(w, str) else [float(w[0]), float(w[1])])
                                  for c, w in self.layout.items()}},
-            "arms": {a: {"board_from_rcm": np.asarray(T, float).tolist()} for a, T in self.board_from_rcm.items()},
+            "arms": {a: {"board_from_rcm": np.asarray(T, float).tolist(),
+                         **({"calibration": dict(self.calibration[a])} if a in self.calibration else {})}
+                     for a, T in self.board_from_rcm.items()},
             "camera": {"width": self.camera.width, "height": self.camera.height, "fx": self.camera.fx,
                        "fy": self.camera.fy, "cx": self.camera.cx, "cy": self.camera.cy,
                        "board_from_camera": np.asarray(self.board_from_camera, float).tolist()},
@@ -213,6 +221,8 @@ def scene_from_dict(obj: Any, where: str = "<scene>") -> Scene:
         raise SceneError(f"{where}: arms", "expected a non-empty object arm name -> {\"board_from_rcm\": 4x4}")
     board_from_rcm = {arm: _pose(_get(a, "board_from_rcm", f"{where}: arms.{arm}", "a 4x4 matrix"),
                                  f"{where}: arms.{arm}.board_from_rcm") for arm, a in arms_obj.items()}
+    calibration = {arm: _calibration(a["calibration"], f"{where}: arms.{arm}.calibration")
+                   for arm, a in arms_obj.items() if "calibration" in a}
     cam = _get(obj, "camera", where)
     ck = f"{where}: camera"
     width, height = (_get(cam, k, ck, "an integer (pixels)") for k in ("width", "height"))
@@ -227,7 +237,21 @@ def scene_from_dict(obj: Any, where: str = "<scene>") -> Scene:
     T_cam = _pose(_get(cam, "board_from_camera", ck, "a 4x4 matrix"), f"{ck}.board_from_camera")
     return Scene(plate_size=(float(plate[0]), float(plate[1]), float(plate[2])), peg_radius=peg_r, peg_height=peg_h,
                  pegs=pegs, ring_radius=rr, tube_radius=tube, layout=layout, board_from_rcm=board_from_rcm,
-                 camera=intr, board_from_camera=T_cam, source=where)
+                 camera=intr, board_from_camera=T_cam, source=where, calibration=calibration)
+
+
+def _calibration(v: Any, where: str) -> dict[str, Any]:
+    """An arm's calibration record (see the module's text), validated."""
+    if not isinstance(v, dict):
+        raise SceneError(where, "expected an object {from, points, residual_rms_mm, residual_max_mm, worst}")
+    n = _get(v, "points", where, "an integer >= 3")
+    if isinstance(n, bool) or not isinstance(n, int) or n < 3:
+        raise SceneError(f"{where}.points", f"expected an integer >= 3, got {n!r}")
+    out: dict[str, Any] = {"from": str(_get(v, "from", where, "the recording's path")), "points": n}
+    for k in ("residual_rms_mm", "residual_max_mm"):
+        out[k] = _number(_get(v, k, where, "a number (mm)"), f"{where}.{k}", lo=0.0)
+    out["worst"] = str(_get(v, "worst", where, "a point name"))
+    return out
 
 
 def load_scene(path: str | Path) -> Scene:

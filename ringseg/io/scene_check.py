@@ -13,7 +13,7 @@ an uncalibrated scene is off by.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -55,17 +55,33 @@ def excursions(scene: Scene, tips: Mapping[str, np.ndarray], time: np.ndarray) -
     return out
 
 
+def calibration_note(scene: Scene, arms: Iterable[str]) -> str:
+    """How the scene's pose of each of ``arms`` was obtained: "PSM2 calibrated from touch.bag (4
+    points, residual RMS 0.03 mm, at most 0.05 mm at grey2)", or "PSM2 not calibrated"; "; "-joined."""
+    parts = []
+    for arm in arms:
+        c = scene.calibration.get(arm)
+        parts.append(f"{arm} not calibrated" if c is None else
+                     f"{arm} calibrated from {c['from']} ({c['points']} points, residual RMS "
+                     f"{c['residual_rms_mm']:.2f} mm, at most {c['residual_max_mm']:.2f} mm at {c['worst']})")
+    return "; ".join(parts)
+
+
 def scene_warning(scene: Scene, tips: Mapping[str, np.ndarray], time: np.ndarray,
                   margin_m: float = MARGIN_M) -> str | None:
     """One line when a jaw tip goes more than ``margin_m`` below the board plane or out of the
-    workspace (:func:`excursions`), naming the scene file; None when every tip stays within."""
-    parts = []
+    workspace (:func:`excursions`), naming the scene file and, when the scene was calibrated, the
+    calibration's residuals (:func:`calibration_note`); None when every tip stays within."""
+    parts, warned = [], []
     for e in excursions(scene, tips, time):
+        if e.below_m > margin_m or e.outside_m > margin_m:
+            warned.append(e.arm)
         if e.below_m > margin_m:
             parts.append(f"{e.arm}'s jaw tip goes {1000 * e.below_m:.1f} mm below the board plane (t = {e.below_t:.2f} s)")
         if e.outside_m > margin_m:
             parts.append(f"{e.arm}'s jaw tip leaves the workspace by {1000 * e.outside_m:.1f} mm (t = {e.outside_t:.2f} s)")
     if not parts:
         return None
-    return (f"warning: scene {scene.source}: " + "; ".join(parts) + f" (margin {1000 * margin_m:.0f} mm): the scene "
+    how = f" ({calibration_note(scene, warned)})" if scene.calibration else ""
+    return (f"warning: scene {scene.source}{how}: " + "; ".join(parts) + f" (margin {1000 * margin_m:.0f} mm): the scene "
             "may not be where the recording was made; calibrate it (ringseg calibrate) or give --scene")
