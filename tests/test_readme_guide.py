@@ -18,11 +18,18 @@ from twin.touching import touching_trace
 PEGS = ("grey2", "red", "blue", "yellow")
 
 
-def guide_commands() -> list[list[str]]:
+def guide_commands() -> list[tuple[list[str], int]]:
+    """Each command of the guide (without ``ringseg``) and the exit code it is marked with (0 unless
+    its comment says ``exit N``)."""
     text = (ROOT / "README.md").read_text()
     section = text[text.index("### Step by step: calibrate, identify with a reference, view"):]
     block = re.search(r"```bash\n(.*?)```", section, re.S).group(1)
-    return [shlex.split(line)[1:] for line in block.splitlines() if line.startswith("ringseg ")]
+    out = []
+    for line in block.splitlines():
+        if line.startswith("ringseg "):
+            code = re.search(r"#\s*exit (\d+)", line)
+            out.append((shlex.split(line, comments=True)[1:], int(code.group(1)) if code else 0))
+    return out
 
 
 def test_the_guide_runs_on_the_real_bag(tmp_path, shared, monkeypatch, capsys):
@@ -35,14 +42,22 @@ def test_the_guide_runs_on_the_real_bag(tmp_path, shared, monkeypatch, capsys):
     (tmp_path / "touches.json").write_text(json.dumps(
         {"touches": [{"start": a, "end": b, "point": p} for (a, b), p in zip(spans, PEGS)]}))
     monkeypatch.chdir(tmp_path)
-    outputs = []
-    for args in guide_commands():
-        assert main(args) == 0, args
-        outputs.append(capsys.readouterr().out)
-    assert len(outputs) == 6
+    outputs, errors = [], []
+    for args, code in guide_commands():
+        assert main(args) == code, args
+        captured = capsys.readouterr()
+        outputs.append(captured.out)
+        errors.append(captured.err)
+    assert len(outputs) == 7
     assert "30.8 mm below the board plane" in outputs[0]           # the default scene is warned
-    assert "residual" in outputs[1] and "scene check: the tools stay" in outputs[1]
-    assert "the tools stay on the board and in the workspace" in outputs[2]   # calibrated: no warning
+    # the bag cannot calibrate itself: one line saying why, nothing written
+    assert errors[1].count("\n") == 1 and "--auto found no touch: PSM2 is never still" in errors[1]
+    assert not (tmp_path / "pitch.scene.json").exists()
+    assert "residual" in outputs[2] and "scene check (PSM2 calibrated from touch.bag (4 points, residual RMS" in outputs[2]
+    # calibrated: no warning, and the check says which calibration it used
+    assert "lab.scene.json (PSM2 calibrated from touch.bag (4 points, residual RMS 0.00 mm" in outputs[3]
+    assert "the tools stay on the board and in the workspace" in outputs[3] and "warning" not in outputs[3]
+    assert "warning: scene" not in outputs[5] + outputs[6] + errors[5] + errors[6]
     assert abs(load_scene(tmp_path / "lab.scene.json").board_from_rcm["PSM2"] - lab.board_from_rcm["PSM2"]).max() < 1e-6
     res = json.loads((tmp_path / "result.json").read_text())
     assert res["mode"] == "prototype" and res["reference"] == ["demo.bag"]

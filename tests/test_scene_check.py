@@ -6,8 +6,10 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 
 from ringseg.cli import main
+from ringseg.core.errors import SceneError
 from ringseg.io.scene import default_scene
 from ringseg.io.scene_check import MARGIN_M, excursions, scene_warning
 
@@ -41,3 +43,26 @@ def test_a_twin_recording_passes(tmp_path, capsys):
     capsys.readouterr()
     assert main(["info", str(out)]) == 0
     assert "the tools stay on the board and in the workspace (margin 5 mm)" in capsys.readouterr().out
+
+
+def test_a_calibrated_scene_names_its_residuals_in_the_warning(tmp_path):
+    """A scene written by calibrate keeps each arm's residuals through its file; the warning carries
+    them for the arms it warns about (an arm given, not calibrated, is said so)."""
+    import dataclasses
+
+    from ringseg.io.scene import load_scene, write_scene
+
+    rec = {"from": "touch.bag", "points": 4, "residual_rms_mm": 0.4, "residual_max_mm": 0.7, "worst": "red"}
+    s = load_scene(write_scene(dataclasses.replace(default_scene(), calibration={"PSM2": rec}), tmp_path / "s.json"))
+    assert s.calibration == {"PSM2": rec}
+    t = np.arange(2) * 0.5
+    low = np.array([[0, 0, 0.02], [0, 0, -0.012]])
+    w = scene_warning(s, {"PSM1": low, "PSM2": low}, t)
+    assert f"scene {tmp_path / 's.json'} (PSM1 not calibrated; PSM2 calibrated from touch.bag (4 points, residual RMS " \
+           "0.40 mm, at most 0.70 mm at red)): PSM1's jaw tip goes 12.0 mm below" in w
+    assert scene_warning(s, {"PSM2": low[:1]}, t[:1]) is None
+    bad = json.loads((tmp_path / "s.json").read_text())
+    bad["arms"]["PSM2"]["calibration"]["points"] = 2
+    (tmp_path / "bad.json").write_text(json.dumps(bad))
+    with pytest.raises(SceneError, match=r"arms\.PSM2\.calibration\.points: expected an integer >= 3"):
+        load_scene(tmp_path / "bad.json")
