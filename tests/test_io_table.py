@@ -130,3 +130,50 @@ def test_info_and_view_take_jigsaws_trials_and_task_folders(tmp_path, shared, ca
     assert main(["view", str(trial), "--out", str(tmp_path / "t.html")]) == 0
     assert main(["view", str(task), "--out", str(tmp_path / "f.html")]) == 0
     assert (tmp_path / "f.html").stat().st_size > 10000
+
+
+def jigsaws_folder(root, trials=("T_B001", "T_B002"), n=240):
+    """A small JIGSAWS task folder: 76 numbers a line at 30 Hz (both patient-side arms moving, identity
+    rotations) and transcriptions of 1-based frames with gestures G1, G2, G1."""
+    t = np.arange(n) / 30.0
+    for k, name in enumerate(trials):
+        rows = np.zeros((n, 76))
+        for c, sign in ((38, 1.0), (57, -1.0)):
+            rows[:, c] = 0.03 * np.sin(t * (1 + 0.1 * k))
+            rows[:, c + 1] = sign * 0.02 * np.cos(2 * t)
+            rows[:, c + 2] = 0.05 + 0.01 * np.sin(3 * t)
+            rows[:, c + 3:c + 12] = [1, 0, 0, 0, 1, 0, 0, 0, 1]
+            rows[:, c + 18] = 0.5 + 0.4 * np.sin(2 * t)
+        for sub, text in (("kinematics/AllGestures", "\n".join(" ".join(f"{v:.6f}" for v in r) for r in rows) + "\n"),
+                          ("transcriptions", f"1 80 G1\n81 160 G2\n161 {n} G1\n")):
+            (root / sub).mkdir(parents=True, exist_ok=True)
+            (root / sub / f"{name}.txt").write_text(text)
+    return root
+
+
+def test_a_label_map_renames_every_gesture_file_kind(tmp_path, capsys):
+    """--label-map renames COMPASS gesture files and JIGSAWS transcriptions (task folder and trial)
+    alike; without one the gestures are evaluated as their own classes."""
+    from ringseg.io.jigsaws import read_jigsaws_trial, transcription_for
+
+    lmap = tmp_path / "map.json"
+    lmap.write_text(json.dumps({"G1": "move_ring", "G2": "grasp"}))
+    task = jigsaws_folder(tmp_path / "Task")
+    trial = task / "kinematics" / "AllGestures" / "T_B001.txt"
+    assert [s.action for s in read_jigsaws_trial(trial, transcription_for(trial), {"G1": "move_ring"}).segments] \
+        == ["move_ring", "G2", "move_ring"]   # a label the map does not name keeps its own name
+    table = compass_table(tmp_path / "desk01.txt")
+    for path in (table, task):
+        for extra, names in (([], ("G1", "G2")), (["--label-map", str(lmap)], ("move_ring", "grasp"))):
+            out = tmp_path / f"e{len(extra)}.json"
+            assert main(["evaluate", str(path), "--frames", "none", "--json", str(out), "--overwrite", *extra]) == 0
+            cls = json.loads(out.read_text())["classification"]["ours"]
+            assert set(cls) == {*names, "average"}, (path, cls)
+    capsys.readouterr()
+    assert main(["info", str(task), "--label-map", str(lmap)]) == 0
+    assert "gestures: grasp x2, move_ring x4" in capsys.readouterr().out
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"G1": "reach"}))
+    assert main(["evaluate", str(task), "--frames", "none", "--json", str(tmp_path / "x.json"), "--label-map", str(bad)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "bad.json: 'G1'" in err and "expected one of our actions (move_ring, " in err and "got 'reach'" in err

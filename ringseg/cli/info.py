@@ -69,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
             desc["note"] = ("written by ringseg's own writer (dVRK 2.x topics, 2 arms, 100 Hz, FK-consistent poses) "
                             "into a temporary folder, then read back")
     elif Path(args.recording).is_dir() and input_kind(Path(args.recording)) == "jigsaws":
-        desc = describe_trials(args.recording, read_jigsaws(args.recording))
+        desc = describe_trials(args.recording, read_jigsaws(args.recording, read_options(args).get("label_map")))
     else:
         from ringseg.io.scene import scene_for_recording
         from twin.scene_fit import scene_check

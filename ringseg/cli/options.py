@@ -18,7 +18,8 @@ def add_table_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--rate", type=positive_float, default=None, metavar="HZ",
                    help="sample rate of a table without a time column (default: the map's rate_hz)")
     g.add_argument("--label-map", default=None, metavar="FILE",
-                   help="JSON of a table's gesture labels -> our action names (default: their own names)")
+                   help="JSON of the labels of gesture files and JIGSAWS transcriptions -> our action names "
+                        "(default: evaluated as their own classes); docs/io.md")
 
 
 def read_options(args: argparse.Namespace) -> dict[str, Any]:

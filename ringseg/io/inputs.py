@@ -52,9 +52,9 @@ def input_kind(path: Path) -> str:
 
 def load_inputs(paths: Sequence[str | Path], read_options: Mapping[str, Any] | None = None) -> Inputs:
     """Read PATHs of one kind (several are one dataset): every recording of a dataset's manifest
-    (with its labels), every trial of a JIGSAWS task, each recording given (with ``read_options``,
-    the keyword arguments of :func:`read_recording` such as a table's column map), or the authors'
-    folders."""
+    (with its labels), every trial of a JIGSAWS task (its gestures renamed by ``read_options``'
+    ``label_map``), each recording given (with ``read_options``, the keyword arguments of
+    :func:`read_recording` such as a table's column map), or the authors' folders."""
     if not paths:
         raise ParameterError("PATH", "give at least one path")
     paths = [Path(p) for p in paths]
@@ -74,7 +74,7 @@ def load_inputs(paths: Sequence[str | Path], read_options: Mapping[str, Any] | N
                 names.append(str(rec["path"]))
     elif kind == "jigsaws":
         for folder in paths:
-            trials = list(read_jigsaws(folder))
+            trials = list(read_jigsaws(folder, (read_options or {}).get("label_map")))
             traces.extend(trials)
             names.extend(t.source.path for t in trials)
     else:

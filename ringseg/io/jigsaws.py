@@ -5,11 +5,13 @@ Layout: ``<task>/kinematics/AllGestures/<trial>.txt`` (76 numbers a line, 30 Hz)
 Columns 39-57 (1-based) are the left patient-side arm, taken as PSM1; 58-76 the right one, PSM2.
 Each block: position (m), rotation matrix (row-major), linear and angular velocity, gripper angle.
 Frame k (1-based) is at ``(k - 1) / 30`` s; a gesture over frames s..e becomes the segment
-``[(s - 1) / 30, (e - 1) / 30]`` with its gesture id kept as the action and ``arm = "both"``.
+``[(s - 1) / 30, (e - 1) / 30]`` with its gesture id as the action (or the name a label map gives
+it, :func:`ringseg.io.table.read_label_map`) and ``arm = "both"``.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -47,7 +49,7 @@ def _load_kinematics(path: Path) -> np.ndarray:
     return data
 
 
-def _load_transcription(path: Path, n: int) -> tuple[Segment, ...]:
+def _load_transcription(path: Path, n: int, label_map: Mapping[str, str] | None = None) -> tuple[Segment, ...]:
     segs = []
     for k, line in enumerate(path.read_text(encoding="utf-8", errors="replace").splitlines(), 1):
         parts = line.split()
@@ -59,12 +61,14 @@ def _load_transcription(path: Path, n: int) -> tuple[Segment, ...]:
         s, e = int(parts[0]), int(parts[1])
         if not 1 <= s <= e <= n:
             raise LabelsError(where, f"frames {s}..{e} outside the trial's 1..{n} kinematic frames")
-        segs.append(Segment((s - 1) / RATE_HZ, (e - 1) / RATE_HZ, SEGMENT_ARM, parts[2]))
+        segs.append(Segment((s - 1) / RATE_HZ, (e - 1) / RATE_HZ, SEGMENT_ARM, (label_map or {}).get(parts[2], parts[2])))
     return tuple(sorted(segs, key=lambda g: g.start))
 
 
-def read_jigsaws_trial(kinematics: str | Path, transcription: str | Path | None = None) -> Trace:
-    """One trial: PSM1/PSM2 poses and gripper angles at 30 Hz, segments from the transcription if given."""
+def read_jigsaws_trial(kinematics: str | Path, transcription: str | Path | None = None,
+                       label_map: Mapping[str, str] | None = None) -> Trace:
+    """One trial: PSM1/PSM2 poses and gripper angles at 30 Hz, segments from the transcription if given
+    (each gesture renamed by ``label_map`` when it names it, else kept: evaluated as its own class)."""
     kin = Path(kinematics)
     data = _load_kinematics(kin)
     n = len(data)
@@ -77,7 +81,7 @@ def read_jigsaws_trial(kinematics: str | Path, transcription: str | Path | None 
                                  f"is not a rotation matrix in {int(bad.sum())} lines (determinant <= 0.5)")
         arms[arm] = ArmTrace(arm, position=data[:, c:c + 3].copy(),
                              orientation=continuous_quaternions(quat_from_matrix(R)), jaw=data[:, c + 18].copy())
-    segments = _load_transcription(Path(transcription), n) if transcription is not None else None
+    segments = _load_transcription(Path(transcription), n, label_map) if transcription is not None else None
     used = {f"{arm}/{what}": f"columns {c + 1 + a}-{c + 1 + b}" for arm, c in ARM_BLOCKS.items()
             for what, a, b in (("position", 0, 2), ("rotation", 3, 11), ("jaw", 18, 18))}
     source = Provenance(path=str(kin), format="jigsaws", used_topics=used, rates_hz={"kinematics": RATE_HZ},
@@ -103,8 +107,9 @@ def first_trial(task_folder: str | Path) -> Path:
     return files[0]
 
 
-def read_jigsaws(task_folder: str | Path) -> list[Trace]:
-    """Every trial of a JIGSAWS task folder, sorted by trial name (see the module docstring)."""
+def read_jigsaws(task_folder: str | Path, label_map: Mapping[str, str] | None = None) -> list[Trace]:
+    """Every trial of a JIGSAWS task folder, sorted by trial name (see the module docstring), its
+    gestures renamed by ``label_map``."""
     folder = Path(task_folder)
     kin_dir = folder / "kinematics" / "AllGestures"
     if not folder.is_dir():
@@ -120,5 +125,5 @@ def read_jigsaws(task_folder: str | Path) -> list[Trace]:
     out = []
     for f in files:
         tr = folder / "transcriptions" / f.name
-        out.append(read_jigsaws_trial(f, tr if tr.exists() else None))
+        out.append(read_jigsaws_trial(f, tr if tr.exists() else None, label_map))
     return out

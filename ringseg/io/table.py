@@ -299,8 +299,14 @@ def read_gestures(path: str | Path, time: np.ndarray, label_map: Mapping[str, st
 
 
 def read_label_map(path: str | Path) -> dict[str, str]:
-    """A label map (JSON object: their label -> ours); :class:`InputFileError` naming the file."""
+    """A label map (JSON object: their label -> one of our actions, :data:`ringseg.core.model.ACTIONS`)
+    for gesture files and JIGSAWS transcriptions; :class:`InputFileError` naming the file and the entry."""
+    from ringseg.core.model import ACTIONS
+
     obj = read_json(path, InputFileError, "label map")
-    if not isinstance(obj, dict) or not all(isinstance(v, str) for v in obj.values()):
-        raise InputFileError(path, "expected a JSON object of their label -> our action name")
+    if not isinstance(obj, dict) or not obj:
+        raise InputFileError(path, "expected a non-empty JSON object of their label -> our action name")
+    for k, v in obj.items():
+        if v not in ACTIONS:
+            raise InputFileError(f"{path}: {k!r}", f"expected one of our actions ({', '.join(ACTIONS)}), got {v!r}")
     return {str(k): v for k, v in obj.items()}
