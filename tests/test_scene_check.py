@@ -66,3 +66,20 @@ def test_a_calibrated_scene_names_its_residuals_in_the_warning(tmp_path):
     (tmp_path / "bad.json").write_text(json.dumps(bad))
     with pytest.raises(SceneError, match=r"arms\.PSM2\.calibration\.points: expected an integer >= 3"):
         load_scene(tmp_path / "bad.json")
+
+
+def test_info_on_the_real_bag_names_the_calibration_it_checks_with(tmp_path, shared, capsys):
+    """A calibrated scene that does not fit the bag: info's warning carries the calibration's residuals."""
+    import dataclasses
+
+    from ringseg.io.scene import write_scene
+
+    bag = shared("dvrk", "pitch_exp_traj_01_test_cropped.bag")
+    rec = {"from": "touch.bag", "points": 4, "residual_rms_mm": 0.4, "residual_max_mm": 0.7, "worst": "red"}
+    sp = write_scene(dataclasses.replace(default_scene(), calibration={"PSM2": rec}), tmp_path / "lab.scene.json")
+    assert main(["info", str(bag), "--scene", str(sp)]) == 0
+    line = [x for x in capsys.readouterr().out.splitlines() if x.startswith("warning: scene")]
+    assert len(line) == 1 and line[0].startswith(f"warning: scene {sp} (PSM2 calibrated from touch.bag (4 points, "
+                                                  "residual RMS 0.40 mm, at most 0.70 mm at red)): PSM2's jaw tip goes 30.8 mm below")
+    assert main(["info", str(bag), "--scene", str(sp), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["scene_check"]["calibration"].startswith("PSM2 calibrated from touch.bag")
