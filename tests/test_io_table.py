@@ -62,7 +62,7 @@ def test_table_errors_name_the_row_and_column(tmp_path):
     lines = p2.read_text().splitlines()
     lines[9] = "\t".join(lines[9].split("\t")[:-1])
     p2.write_text("\n".join(lines) + "\n")
-    with pytest.raises(InputFileError, match=r"row 10.*expected 16 columns, got 15"):
+    with pytest.raises(InputFileError, match=r"row 10, column 'PSM2_gripper_angle': expected 16 columns, got 15"):
         read_recording(p2)
     g = compass_table(tmp_path / "g.txt")
     g.with_name("g.gestures.txt").write_text("0 10 G1\n10 999 G2\n")

@@ -164,7 +164,8 @@ def read_table(path: str | Path, column_map: Mapping[str, Any] | str | Path | No
     for i, (k, ln) in enumerate(body):
         cells = _split(ln, delim)
         if len(cells) != width:
-            raise InputFileError(f"{p}: row {k}", f"expected {width} columns, got {len(cells)}")
+            at = f"column {name(len(cells))!r}" if len(cells) < width else f"past column {name(width - 1)!r}"
+            raise InputFileError(f"{p}: row {k}, {at}", f"expected {width} columns, got {len(cells)}")
         for j in used:
             try:
                 data[i, j] = float(cells[j])
