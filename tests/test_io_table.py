@@ -172,6 +172,10 @@ def test_a_label_map_renames_every_gesture_file_kind(tmp_path, capsys):
     capsys.readouterr()
     assert main(["info", str(task), "--label-map", str(lmap)]) == 0
     assert "gestures: grasp x2, move_ring x4" in capsys.readouterr().out
+    assert main(["info", str(table), "--label-map", str(lmap)]) == 0
+    text = capsys.readouterr().out
+    assert "labels: 3 segments (move_ring 2, grasp 1)" in text
+    assert "gaps: not checked (one time base, no topics paired)" in text   # a table pairs no topics
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps({"G1": "reach"}))
     assert main(["evaluate", str(task), "--frames", "none", "--json", str(tmp_path / "x.json"), "--label-map", str(bad)]) == 2

@@ -88,7 +88,10 @@ def format_description(d: dict[str, Any]) -> str:
         lines += _table(rows)
     gaps = d["gaps"]
     lines.append("")
-    lines.append(f"gaps longer than {d['pairing']['tolerance_s']} s: " + ("none" if not gaps else str(len(gaps))))
+    if d["pairing"]["tolerance_s"] > 0 or gaps:
+        lines.append(f"gaps longer than {d['pairing']['tolerance_s']} s: " + ("none" if not gaps else str(len(gaps))))
+    else:   # a table, a CSV trace or a JIGSAWS trial: one time base, no topics paired
+        lines.append("gaps: not checked (one time base, no topics paired)")
     lines += [f"  {g['topic']}: {g['length_s']:.3f} s at {g['start_s']:.3f} s" for g in gaps[:10]]
     if len(gaps) > 10:
         lines.append(f"  ... and {len(gaps) - 10} more (see --json)")
