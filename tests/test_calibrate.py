@@ -135,6 +135,20 @@ def test_auto_finds_the_touches(tmp_path, capsys):
     assert mm < 1.0 and mrad < 1.0
 
 
+def test_auto_counts_a_point_touched_again(tmp_path, capsys):
+    """Two rounds over the pegs with encoder noise: --auto takes all 8 touches (the rests 20 mm above
+    the first and last peg are not touches), and the pose stays within 1 mm and 1 mrad."""
+    truth = true_scene()
+    trace, _ = touching_trace(truth, ARM, [truth.peg_tip(p) for p in PEGS * 2], joint_noise=2e-3, seed=3)
+    bag = write_recording(trace, tmp_path / "twice.bag")
+    guess = write_scene(perturbed(truth), tmp_path / "guess.scene.json")
+    out = tmp_path / "auto.scene.json"
+    assert main(["calibrate", str(bag), "--auto", "--scene", str(guess), "--out", str(out)]) == 0
+    assert "found 8 touches" in capsys.readouterr().out and load_scene(out).calibration[ARM]["points"] == 8
+    mm, mrad = pose_error(load_scene(out).board_from_rcm[ARM], truth.board_from_rcm[ARM])
+    assert mm < 1.0 and mrad < 1.0
+
+
 def test_auto_on_the_real_bag_gives_the_reason(tmp_path, shared, capsys):
     """The real dVRK bag is an excitation trajectory, its tool never rests: --auto says so in one line
     (the arm and its longest slow span), exit 2, nothing written."""

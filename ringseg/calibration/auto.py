@@ -16,7 +16,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from ringseg.calibration.rigid import rigid_fit, spread_off_line
-from ringseg.calibration.touches import MIN_SPREAD_M, Touch, scene_points
+from ringseg.calibration.touches import MAX_RESIDUAL_M, MIN_SPREAD_M, Touch, scene_points
 from ringseg.io.scene import Scene
 
 #: A still tip moves slower than this (m/s) ...
@@ -61,8 +61,10 @@ def still_spans(tips: np.ndarray, time: np.ndarray, speed_mps: float = STILL_SPE
 def find_touches(scene: Scene, tips_rcm: Mapping[str, np.ndarray], time: np.ndarray,
                  gate_m: float = GATE_M, rounds: int = 20) -> list[Touch]:
     """The touches of each arm of ``tips_rcm`` (arm -> (n, 3) jaw tips, RCM frame, m, on ``time``):
-    its stills matched to the scene's points (see the module's text); each point touched once (the
-    closest still keeps it)."""
+    its stills matched to the scene's points (see the module's text), one still per point while
+    matching (the closest keeps it). Once 3 or more non-collinear points fix the pose, a touch is
+    every still within :data:`~ringseg.calibration.touches.MAX_RESIDUAL_M` of a point under it: a
+    point touched again counts again, a rest above a point (within the gate, not on it) does not."""
     names, pts = zip(*scene_points(scene).items())
     P = np.array(pts)
     out: list[Touch] = []
@@ -88,6 +90,9 @@ def find_touches(scene: Scene, tips_rcm: Mapping[str, np.ndarray], time: np.ndar
             match = new
             if len(match) >= 3 and spread_off_line(P[list(match.values())]) >= MIN_SPREAD_M:
                 T, _ = rigid_fit(meds[list(match)], P[list(match.values())])
+        if len(match) >= 3 and spread_off_line(P[list(match.values())]) >= MIN_SPREAD_M:
+            d = np.linalg.norm((meds @ T[:3, :3].T + T[:3, 3])[:, None, :] - P[None], axis=2)
+            match = {s: int(np.argmin(d[s])) for s in range(len(spans)) if d[s].min() <= MAX_RESIDUAL_M}
         out += [Touch(spans[s][0], spans[s][1], names[k], arm) for s, k in sorted(match.items())]
     return out
 
