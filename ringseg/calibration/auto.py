@@ -16,7 +16,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from ringseg.calibration.rigid import rigid_fit, spread_off_line
-from ringseg.calibration.touches import MIN_SPREAD_M, Touch, scene_points
+from ringseg.calibration.touches import MAX_RESIDUAL_M, MIN_SPREAD_M, Touch, scene_points
 from ringseg.io.scene import Scene
 
 #: A still tip moves slower than this (m/s) ...
@@ -27,37 +27,44 @@ MIN_STILL_S = 0.5
 GATE_M = 0.03
 
 
+def tip_speed(tips: np.ndarray, time: np.ndarray, min_s: float = MIN_STILL_S) -> np.ndarray:
+    """(n,) speed (m/s) of the tip ``tips`` (n, 3) m on ``time`` (n,) s: its least-squares slope over
+    ``min_s`` (a still lasts that long; a Savitzky-Golay first derivative of order 1). White sensor
+    noise of sigma m per sample leaves about 3.5 sigma / (min_s^1.5 rate^0.5) m/s per axis on it
+    (0.3 mm/s for 0.3 mm at 100 Hz), where a 0.2 s central difference leaves 7 sigma per second (2.1 mm/s)."""
+    from scipy.signal import savgol_filter
+
+    n = len(time)
+    dt = float(np.median(np.diff(time)))
+    w = max(3, min(2 * round(min_s / dt / 2) + 1, n if n % 2 else n - 1))
+    return np.linalg.norm(savgol_filter(np.asarray(tips, dtype=float), w, 1, deriv=1, delta=dt, axis=0,
+                                        mode="interp"), axis=1)
+
+
+def slow_runs(tips: np.ndarray, time: np.ndarray, speed_mps: float = STILL_SPEED_MPS,
+              window_s: float = MIN_STILL_S) -> list[tuple[float, float]]:
+    """Every (start, end) span (s) of consecutive samples at which the tip ``tips`` (n, 3) m on
+    ``time`` (n,) s moves slower than ``speed_mps`` (:func:`tip_speed` over ``window_s``)."""
+    if len(time) < 3:
+        return []
+    still = np.concatenate([[False], tip_speed(tips, time, window_s) < speed_mps, [False]])
+    edges = np.flatnonzero(np.diff(still.astype(int)))
+    return [(float(time[a]), float(time[b - 1])) for a, b in zip(edges[::2], edges[1::2])]
+
+
 def still_spans(tips: np.ndarray, time: np.ndarray, speed_mps: float = STILL_SPEED_MPS,
                 min_s: float = MIN_STILL_S) -> list[tuple[float, float]]:
-    """(start, end) spans (s) in which the tip ``tips`` (n, 3) m on ``time`` (n,) s moves slower than
-    ``speed_mps`` for at least ``min_s``; speeds over a 0.2 s window (noise averaged out)."""
-    n = len(time)
-    if n < 3:
-        return []
-    dt = float(np.median(np.diff(time)))
-    w = max(1, int(round(0.1 / dt)))
-    lo, hi = np.clip(np.arange(n) - w, 0, n - 1), np.clip(np.arange(n) + w, 0, n - 1)
-    speed = np.linalg.norm(tips[hi] - tips[lo], axis=1) / np.maximum(time[hi] - time[lo], dt)
-    still = speed < speed_mps
-    spans, i = [], 0
-    while i < n:
-        if still[i]:
-            j = i
-            while j + 1 < n and still[j + 1]:
-                j += 1
-            if time[j] - time[i] >= min_s:
-                spans.append((float(time[i]), float(time[j])))
-            i = j + 1
-        else:
-            i += 1
-    return spans
+    """The :func:`slow_runs` of the tip ``tips`` (n, 3) m on ``time`` (n,) s lasting at least ``min_s``."""
+    return [(a, b) for a, b in slow_runs(tips, time, speed_mps, min_s) if b - a >= min_s]
 
 
 def find_touches(scene: Scene, tips_rcm: Mapping[str, np.ndarray], time: np.ndarray,
                  gate_m: float = GATE_M, rounds: int = 20) -> list[Touch]:
     """The touches of each arm of ``tips_rcm`` (arm -> (n, 3) jaw tips, RCM frame, m, on ``time``):
-    its stills matched to the scene's points (see the module's text); each point touched once (the
-    closest still keeps it)."""
+    its stills matched to the scene's points (see the module's text), one still per point while
+    matching (the closest keeps it). Once 3 or more non-collinear points fix the pose, a touch is
+    every still within :data:`~ringseg.calibration.touches.MAX_RESIDUAL_M` of a point under it: a
+    point touched again counts again, a rest above a point (within the gate, not on it) does not."""
     names, pts = zip(*scene_points(scene).items())
     P = np.array(pts)
     out: list[Touch] = []
@@ -83,5 +90,29 @@ def find_touches(scene: Scene, tips_rcm: Mapping[str, np.ndarray], time: np.ndar
             match = new
             if len(match) >= 3 and spread_off_line(P[list(match.values())]) >= MIN_SPREAD_M:
                 T, _ = rigid_fit(meds[list(match)], P[list(match.values())])
+        if len(match) >= 3 and spread_off_line(P[list(match.values())]) >= MIN_SPREAD_M:
+            d = np.linalg.norm((meds @ T[:3, :3].T + T[:3, 3])[:, None, :] - P[None], axis=2)
+            match = {s: int(np.argmin(d[s])) for s in range(len(spans)) if d[s].min() <= MAX_RESIDUAL_M}
         out += [Touch(spans[s][0], spans[s][1], names[k], arm) for s, k in sorted(match.items())]
     return out
+
+
+def no_touch_reason(scene: Scene, tips_rcm: Mapping[str, np.ndarray], time: np.ndarray,
+                    gate_m: float = GATE_M) -> str:
+    """Why :func:`find_touches` finds no touch, per arm, in one line: never still (with its slowest
+    speed), or still only away from the scene's points (with the nearest distance under the scene's pose)."""
+    P = np.array(list(scene_points(scene).values()))
+    parts = []
+    for arm, tips in tips_rcm.items():
+        spans = still_spans(tips, time)
+        if not spans:
+            longest = max((b - a for a, b in slow_runs(tips, time)), default=0.0)
+            parts.append(f"{arm} is never still: slower than {1000 * STILL_SPEED_MPS:.0f} mm/s for at most "
+                         f"{longest:.2f} s at a time (a touch rests {MIN_STILL_S} s or more)")
+            continue
+        T = np.asarray(scene.board_from_rcm[arm], dtype=float)
+        meds = np.array([np.median(tips[(time >= a) & (time <= b)], axis=0) for a, b in spans]) @ T[:3, :3].T + T[:3, 3]
+        near = 1000 * float(np.linalg.norm(meds[:, None, :] - P[None], axis=2).min())
+        parts.append(f"{arm} is still {len(spans)} times, at best {near:.0f} mm from a point of the scene "
+                     f"(a touch is within {1000 * gate_m:.0f} mm)")
+    return "; ".join(parts)

@@ -88,7 +88,10 @@ def format_description(d: dict[str, Any]) -> str:
         lines += _table(rows)
     gaps = d["gaps"]
     lines.append("")
-    lines.append(f"gaps longer than {d['pairing']['tolerance_s']} s: " + ("none" if not gaps else str(len(gaps))))
+    if d["pairing"]["tolerance_s"] > 0 or gaps:
+        lines.append(f"gaps longer than {d['pairing']['tolerance_s']} s: " + ("none" if not gaps else str(len(gaps))))
+    else:   # a table, a CSV trace or a JIGSAWS trial: one time base, no topics paired
+        lines.append("gaps: not checked (one time base, no topics paired)")
     lines += [f"  {g['topic']}: {g['length_s']:.3f} s at {g['start_s']:.3f} s" for g in gaps[:10]]
     if len(gaps) > 10:
         lines.append(f"  ... and {len(gaps) - 10} more (see --json)")
@@ -110,7 +113,8 @@ def format_description(d: dict[str, Any]) -> str:
         if sc["warning"]:
             lines.append(sc["warning"])
         elif sc["arms"]:
-            lines.append(f"scene {sc['scene']}: the tools stay on the board and in the workspace "
+            how = f" ({sc['calibration']})" if sc.get("calibration") else ""
+            lines.append(f"scene {sc['scene']}{how}: the tools stay on the board and in the workspace "
                          f"(margin {sc['margin_mm']:.0f} mm)")
     if d.get("note"):
         lines += ["", f"note: {d['note']}"]
