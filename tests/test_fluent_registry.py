@@ -35,7 +35,7 @@ from viewer.result import parse_result
 from viewer.timeline import build_timeline
 
 NEAR_M = 0.02
-NEAR_ATOM = ("near", "PSM1", "PSM2")
+NEAR_ATOM = ("paired", "PSM1", "PSM2")
 RR = 0.01
 
 
@@ -48,7 +48,7 @@ def near_rule(s: Instant):
                 yield {"arm": a, "arm2": b}
 
 
-NEAR = FluentKind("near", (AtomForm(("near", "{arm}", "{arm2}")),), near_rule)
+NEAR = FluentKind("paired", (AtomForm(("paired", "{arm}", "{arm2}")),), near_rule)
 
 
 @pytest.fixture
@@ -72,7 +72,7 @@ def arms(gap_m: float, jaw: float = 1.0) -> dict[str, ArmState]:
 
 def test_the_paper_kinds_in_f2_order():
     assert tuple(FLUENT_KINDS) == ("at_ring", "at_peg", "in_hand", "on", "closed_gripper", "at_center", "reachable",
-                                   "holding", "still")
+                                   "holding", "still", "near")
     assert F2_KINDS == ("at_ring", "at_peg", "in_hand", "on", "closed_gripper", "at_center")
     assert len(F2_KINDS) == 6 and F2_KINDS.index("on") == 3 and "reachable" not in F2_KINDS
     assert [k.name for k in kinds() if k.per_arm] == ["at_ring", "at_peg", "in_hand", "closed_gripper", "at_center",
@@ -111,21 +111,21 @@ def test_authors_names_and_objects():
 def test_compute_fluents_emits_the_registered_kind(near):
     assert NEAR_ATOM in compute_fluents(objects(), arms(NEAR_M - 1e-6))
     assert NEAR_ATOM not in compute_fluents(objects(), arms(NEAR_M + 1e-6))
-    assert atom_kind(NEAR_ATOM) == "near" and FLUENT_KINDS[-1] == "near"
+    assert atom_kind(NEAR_ATOM) == "paired" and FLUENT_KINDS[-1] == "paired"
 
 
 def test_without_the_kind_nothing_knows_it():
-    assert "near" not in FLUENT_KINDS
-    assert not any(a[0] == "near" for a in compute_fluents(objects(), arms(0.0)))
+    assert "paired" not in FLUENT_KINDS
+    assert not any(a[0] == "paired" for a in compute_fluents(objects(), arms(0.0)))
     with pytest.raises(InputFileError, match="unknown fluent atom"):
-        parse_atom("near(psm1,psm2)", "x")
+        parse_atom("paired(psm1,psm2)", "x")
     with pytest.raises(ParameterError, match="unknown fluent atom"):
         format_atom(NEAR_ATOM)
 
 
 def test_f2_gains_a_column_pair(near):
     paper = {("closed_gripper", "PSM1"), ("on", "red", "grey0")}
-    assert len(F2_KINDS) == 7 and F2_KINDS[-1] == "near"
+    assert len(F2_KINDS) == 7 and F2_KINDS[-1] == "paired"
     f2 = f2_from_atoms(paper | {NEAR_ATOM})
     assert f2.shape == (14,) and f2[-2:].tolist() == [True, False]
     assert f2[:12].tolist() == f2_from_atoms(paper)[:12].tolist()
@@ -138,7 +138,7 @@ def test_f2_gains_a_column_pair(near):
 
 
 def test_the_fluent_filter_keeps_a_changepoint_where_only_it_changes(near):
-    """The tools come together at t = 2 s: only ``near`` changes, and that cut is kept."""
+    """The tools come together at t = 2 s: only ``paired`` changes, and that cut is kept."""
     def source(t):
         return compute_fluents(objects(red=(0.3, 0.0, 0.0)), arms(0.1 if t < 2.0 else 0.01))
 
@@ -146,7 +146,7 @@ def test_the_fluent_filter_keeps_a_changepoint_where_only_it_changes(near):
     kept, fl, removed, _ = filter_by_fluents(times, source, start=0.0)
     assert kept.tolist() == [1.0, 2.0] and removed.tolist() == [3.0]
     assert fl[2] - fl[1] == {NEAR_ATOM}
-    unregister("near")
+    unregister("paired")
     try:
         assert filter_by_fluents(times, source, start=0.0)[0].tolist() == [1.0]
     finally:
@@ -167,7 +167,7 @@ def test_validation_counts_it_per_kind(near):
     frames = [compare(poses, poses, fluents_truth=truth, fluents_perceived=truth - {NEAR_ATOM}),
               compare(poses, poses, fluents_truth=truth, fluents_perceived=truth)]
     main, details = summarize(frames)
-    assert details["fluent_agreement_by_kind"] == {"closed_gripper": 1.0, "near": 0.5}
+    assert details["fluent_agreement_by_kind"] == {"closed_gripper": 1.0, "paired": 0.5}
     assert main["fluent_agreement"] == pytest.approx(0.75)
     assert visible_atoms(truth, {"ring:red": 0.0}, 0.5) == truth  # it is about no object
 
@@ -177,8 +177,8 @@ def test_authors_file_to_result_json_to_the_viewer(near, tmp_path):
     folder.mkdir()
     np.save(folder / "coeffs.npy", np.random.default_rng(0).normal(0.0, 0.1, (4, 96)))
     (folder / "fluents.txt").write_text(
-        "TIMESTEP 1\nnear(psm1, psm2)\nmove(psm1,ring,red)\nTIMESTEP 2\nat(psm1,ring,red)\ngrasp(psm1,ring,red)\n"
-        "TIMESTEP 3\nin_hand(psm1,ring,red)\nnear(psm1,psm2)\nmove(psm1,peg,red)\n"
+        "TIMESTEP 1\npaired(psm1, psm2)\nmove(psm1,ring,red)\nTIMESTEP 2\nat(psm1,ring,red)\ngrasp(psm1,ring,red)\n"
+        "TIMESTEP 3\nin_hand(psm1,ring,red)\npaired(psm1,psm2)\nmove(psm1,peg,red)\n"
         "TIMESTEP 4\nat(psm1,peg,red)\nrelease(psm1,none,none)\n")
     segs = read_authors_segments(folder)
     assert segs.atoms[0] == {NEAR_ATOM} and NEAR_ATOM in segs.atoms[2]
@@ -186,12 +186,12 @@ def test_authors_file_to_result_json_to_the_viewer(near, tmp_path):
     f2 = ident.traces[0].features.f2
     assert f2.shape == (4, 14) and f2[:, -2].tolist() == [True, False, True, False]
     res = result_json(ident, "authors")
-    assert res["segments"][2]["fluents"] == ["in_hand(psm1,ring,red)", "near(psm1,psm2)"]
+    assert res["segments"][2]["fluents"] == ["in_hand(psm1,ring,red)", "paired(psm1,psm2)"]
     notes: dict = {}
     found = parse_result(res, "result.json", str(folder), notes=notes)
     page = build_timeline(["PSM1", "PSM2"], found, None, notes)
     shown = [s.get("note", "") for b in page["bands"] if b["arm"] == "PSM1" for s in b["segments"]]
-    assert ["near(psm1,psm2)" in n for n in shown] == [True, False, True, False]
+    assert ["paired(psm1,psm2)" in n for n in shown] == [True, False, True, False]
 
 
 # ------------------------------------------------------------------------------ registering errors
@@ -213,7 +213,7 @@ def test_registering_checks_names_layouts_and_text_forms(near):
 def test_registered_restores_the_registry_on_error():
     before = kinds()
     with pytest.raises(RuntimeError), registered(NEAR):
-        assert "near" in FLUENT_KINDS
+        assert "paired" in FLUENT_KINDS
         raise RuntimeError("inside")
     assert kinds() == before
     with pytest.raises(ParameterError), registered(NEAR, NEAR):

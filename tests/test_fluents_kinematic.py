@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from ringseg.core.errors import ParameterError
-from ringseg.core.model import ArmTrace, Trace
+from ringseg.core.model import ArmTrace, Provenance, Trace
 from ringseg.fluents.kinematic import KinematicFluents, KinematicParams, hysteresis, jaw_closed, jaw_holding, tool_still
 from ringseg.fluents.registry import atom_kind, format_atom
 
@@ -83,3 +83,23 @@ def test_bad_kinematic_parameters_are_refused():
         KinematicParams(atoms=("touching",)).check()
     with pytest.raises(ParameterError):
         KinematicParams(close_fraction=0.8, open_fraction=0.7).check()
+
+
+def test_two_tools_10_mm_apart_are_near_and_50_mm_apart_are_not():
+    t = np.arange(0, 4, 1 / RATE)
+    one = np.zeros((len(t), 3))
+    gap = np.where(t < 2, 0.010, 0.050)  # 10 mm for 2 s, then 50 mm
+    other = np.c_[gap, np.zeros_like(t), np.zeros_like(t)]
+    tr = Trace(time=t, arms={"PSM1": ArmTrace("PSM1", position=one), "PSM2": ArmTrace("PSM2", position=other)})
+    src = KinematicFluents(tr, KinematicParams(atoms=("near",)))
+    assert src(1.0) == {("near", "PSM1", "PSM2")} and src(3.0) == frozenset()
+    assert atom_kind(("near", "PSM1", "PSM2")) == "near" and format_atom(("near", "PSM1", "PSM2")) == "near(psm1,psm2)"
+
+
+def test_jigsaws_tools_are_each_in_their_own_frame_so_never_near():
+    t = np.arange(0, 2, 1 / RATE)
+    pos = np.zeros((len(t), 3))
+    tr = Trace(time=t, arms={"PSM1": ArmTrace("PSM1", position=pos), "PSM2": ArmTrace("PSM2", position=pos)},
+               source=Provenance(path="x.txt", format="jigsaws"))
+    assert KinematicFluents(tr, KinematicParams(atoms=("near", "still"))).states.keys() == {
+        ("still", "PSM1"), ("still", "PSM2")}

@@ -16,6 +16,10 @@ Atoms (the kinds are in :mod:`ringseg.fluents.kinematic_rules`):
   empty-closed angle (its 1st percentile) and below the open threshold: it stopped short of closing.
 - ``still(arm)``: the tool's low-passed speed is below ``still_mps`` (m/s), the same 10 mm/s under
   which identification counts a tool as not moving (``SegmentationParams.track_speed_mps``).
+- ``near(arm, arm2)``: the two tools' low-passed jaw pivots closer than ``near_m`` (m; 20 mm, two
+  jaw lengths of a dVRK needle driver: both jaws can reach one object, a hand-over). Only where the
+  arms' positions share one frame: JIGSAWS gives each tool relative to its own arm's base (the tools
+  never come closer than about 30 mm while tying a knot), so a JIGSAWS trace gives no ``near``.
 
 Each state is computed once per trace on all samples (O(n)); ``fluents_at(t)`` reads the sample at or
 before ``t``. Only :mod:`ringseg.core` and scipy are used.
@@ -33,7 +37,10 @@ from ringseg.core.errors import ParameterError
 from ringseg.core.model import Trace
 
 #: The atoms the kinematic source can give, by kind name.
-KINEMATIC_ATOMS: tuple[str, ...] = ("closed_gripper", "holding", "still")
+KINEMATIC_ATOMS: tuple[str, ...] = ("closed_gripper", "holding", "still", "near")
+
+#: Recording formats whose arm positions are each in its own arm's base frame (no ``near``).
+PER_ARM_FRAMES: tuple[str, ...] = ("jigsaws",)
 
 
 @dataclass(frozen=True)
@@ -48,6 +55,7 @@ class KinematicParams:
         holding_margin_rad: closed more than this (rad) above the empty-closed angle is holding.
         settled_rad_s: the jaw is settled below this |velocity| (rad/s).
         still_mps: a tool slower than this (m/s) is still.
+        near_m: two tools closer than this (m) are near.
         cutoff_hz: low-pass of jaw and positions (Hz; the segmentation's 1.5 Hz).
     """
 
@@ -58,6 +66,7 @@ class KinematicParams:
     holding_margin_rad: float = 0.1
     settled_rad_s: float = 0.1
     still_mps: float = 0.01
+    near_m: float = 0.02
     cutoff_hz: float = 1.5
 
     def check(self) -> None:
@@ -68,7 +77,7 @@ class KinematicParams:
         if not 0.0 < self.close_fraction < self.open_fraction < 1.0:
             raise ParameterError("close_fraction/open_fraction", f"expected 0 < close < open < 1, got "
                                  f"{self.close_fraction}, {self.open_fraction}")
-        for name in ("min_jaw_range_rad", "holding_margin_rad", "settled_rad_s", "still_mps", "cutoff_hz"):
+        for name in ("min_jaw_range_rad", "holding_margin_rad", "settled_rad_s", "still_mps", "near_m", "cutoff_hz"):
             if not getattr(self, name) > 0:
                 raise ParameterError(name, f"expected > 0, got {getattr(self, name)}")
 
@@ -132,11 +141,17 @@ def tool_still(time: np.ndarray, position: np.ndarray, params: KinematicParams) 
     return np.linalg.norm(np.gradient(p, time, axis=0), axis=1) < params.still_mps
 
 
+def tools_near(time: np.ndarray, a: np.ndarray, b: np.ndarray, params: KinematicParams) -> np.ndarray:
+    """(n,) the low-passed positions ``a``, ``b`` ((n, 3) m, one frame) closer than ``near_m``."""
+    d = lowpass(time, np.asarray(a, dtype=float) - np.asarray(b, dtype=float), params.cutoff_hz)
+    return np.linalg.norm(d, axis=1) < params.near_m
+
+
 class KinematicFluents:
     """A fluent source ``fluents_at(t) -> frozenset | None`` from a trace's kinematics (module docstring).
 
     Attributes:
-        states: (atom kind, arm) -> (n,) Booleans, computed at construction.
+        states: atom (kind, arm[, other arm]) -> (n,) Booleans, computed at construction.
         frames: how many times it was asked; missing: always 0.
     """
 
@@ -150,7 +165,7 @@ class KinematicFluents:
         self.time = np.asarray(trace.time, dtype=float)
         if len(self.time) < 2:
             raise ParameterError(f"{trace.source.path}: time", "the kinematic source needs two samples or more")
-        self.states: dict[tuple[str, str], np.ndarray] = {}
+        self.states: dict[tuple[str, ...], np.ndarray] = {}
         for name, arm in sorted(trace.arms.items()):
             if arm.jaw is not None and np.isfinite(arm.jaw).all():
                 if "closed_gripper" in self.params.atoms:
@@ -159,6 +174,12 @@ class KinematicFluents:
                     self.states["holding", name] = jaw_holding(self.time, arm.jaw, self.params)
             if "still" in self.params.atoms and arm.position is not None and np.isfinite(arm.position).all():
                 self.states["still", name] = tool_still(self.time, arm.position, self.params)
+        placed = sorted(n for n, a in trace.arms.items() if a.position is not None and np.isfinite(a.position).all())
+        if "near" in self.params.atoms and trace.source.format not in PER_ARM_FRAMES:
+            for i, one in enumerate(placed):
+                for other in placed[i + 1:]:
+                    self.states["near", one, other] = tools_near(self.time, trace.arms[one].position,
+                                                                 trace.arms[other].position, self.params)
         self.frames = 0
 
     def __call__(self, t: float) -> frozenset | None:
@@ -168,7 +189,7 @@ class KinematicFluents:
         if not self.states:
             return None
         i = max(int(np.searchsorted(self.time, t, side="right")) - 1, 0)
-        return frozenset((kind, arm) for (kind, arm), on in self.states.items() if on[i])
+        return frozenset(atom for atom, on in self.states.items() if on[i])
 
 
 def kinematic_sources(traces: list[Trace], params: KinematicParams | None = None) -> list[KinematicFluents]:
