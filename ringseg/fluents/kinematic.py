@@ -111,7 +111,11 @@ def hysteresis(x: np.ndarray, low: float, high: float) -> np.ndarray:
 
 def jaw_closed(time: np.ndarray, jaw: np.ndarray, params: KinematicParams) -> np.ndarray:
     """(n,) the jaw closed, by the hysteresis rule on the recording's own jaw range (rad)."""
-    j = lowpass(time, np.asarray(jaw, dtype=float), params.cutoff_hz)
+    return closed_lowpassed(lowpass(time, np.asarray(jaw, dtype=float), params.cutoff_hz), params)
+
+
+def closed_lowpassed(j: np.ndarray, params: KinematicParams) -> np.ndarray:
+    """:func:`jaw_closed` of a jaw ``j`` (n,) already low-passed (rad)."""
     lo, hi = np.percentile(j, [2, 98])
     if hi - lo < params.min_jaw_range_rad:
         return np.zeros(len(j), dtype=bool)

@@ -27,7 +27,7 @@ FRAME_SOURCES = ("recorded", "twin", "truth", "kinematic", "none")
 #: speed gate, which needs motion placement).
 PRESETS: dict[str, dict[str, Any]] = {
     "default": {},
-    "paper": {"placement": "peak", "spacing": "strongest", "seeds": "first"},
+    "paper": {"placement": "peak", "spacing": "strongest", "seeds": "first", "anchors": "none"},
 }
 
 #: What prototype mode says about its use of labels (in result.json and evaluate's output).
@@ -92,8 +92,9 @@ class IdentifyParams:
         f3 alone); unsupervised mode groups on [f2, f3] with fluents, on the mixed distance without;
         JIGSAWS gestures belong to both hands, so its tracks are ``"joint"`` (a per-arm track would
         have no action of its own); ``n_classes`` (a vocabulary other than ring transfer's six
-        actions) makes that many unsupervised groups. The speed gate is on (its default) only with
-        ``placement="motion"``.
+        actions) makes that many unsupervised groups. Without a camera (``frames`` ``"kinematic"``
+        or ``"none"``) the jaw's closings and openings anchor the changepoints (``anchors="jaw"``).
+        The speed gate is on (its default) only with ``placement="motion"``.
         """
         check_choice("kind", kind, INPUT_KINDS)
         check_choice("frames", frames, FRAME_SOURCES)
@@ -103,6 +104,8 @@ class IdentifyParams:
                                 "group_distance": "boolean" if fluents else "mixed"}
         if kind == "jigsaws":
             flat["tracks"] = "joint"
+        if frames in ("kinematic", "none"):
+            flat["anchors"] = "jaw"
         if n_classes is not None:
             flat.update(n_clusters_long=n_classes, n_clusters_short=0)
         flat.update(PRESETS[preset])

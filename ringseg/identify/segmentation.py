@@ -29,6 +29,7 @@ import numpy as np
 
 from ringseg.core.errors import ParameterError
 from ringseg.core.model import Signature
+from ringseg.identify.adaptive import jaw_events
 from ringseg.identify.merge import merge_similar
 from ringseg.identify.peer import ruptures_changepoints
 from ringseg.identify.peaks import (
@@ -56,6 +57,10 @@ MERGES: tuple[str, ...] = ("off", "similar", "fluents")
 #: Where the changepoints come from: ``"algorithm1"`` (the paper's |d2| peaks and the spacing rule) or
 #: ``"ruptures"``, the peer (:mod:`ringseg.identify.peer`); the fluent filter follows both.
 SEGMENTERS: tuple[str, ...] = ("algorithm1", "ruptures")
+
+#: Changepoints that the spacing rule always keeps: ``"none"`` (the paper's) or ``"jaw"``, the
+#: recording's jaw closings and openings (:mod:`ringseg.identify.adaptive`).
+ANCHORS: tuple[str, ...] = ("none", "jaw")
 
 #: Which timelines a trace is segmented on (see SegmentationParams and :mod:`ringseg.identify.tracks`).
 TRACKS: tuple[str, ...] = ("auto", "joint", "apart")
@@ -107,6 +112,10 @@ class SegmentationParams:
         merge: after the fluent filter, merge adjacent segments whose mean signatures are closer
             than the recording's median within-segment spread (:data:`MERGES`,
             :mod:`ringseg.identify.merge`); ``"off"`` by default.
+        anchors: :data:`ANCHORS`; ``"jaw"``: every jaw closing and opening
+            (:func:`ringseg.identify.adaptive.jaw_events`) is a candidate heavier than all the
+            others together, so the spacing rule keeps it (two closer than ``min_spacing_s``: one).
+            ``IdentifyParams.for_inputs`` sets it where no camera gives fluents.
         segmenter: :data:`SEGMENTERS`; ``"ruptures"`` replaces the candidates and the spacing rule by
             BIC-penalised PELT (:mod:`ringseg.identify.peer`), for comparison.
     """
@@ -129,6 +138,7 @@ class SegmentationParams:
     speed_gate: float = 0.4
     merge: str = "off"
     segmenter: str = "algorithm1"
+    anchors: str = "none"
 
     def check(self) -> None:
         """Raise :class:`ParameterError` for a value outside its valid range (before any work)."""
@@ -158,6 +168,7 @@ class SegmentationParams:
             raise ParameterError("speed_gate", f"expected a fraction of the top speed >= 0 (0: off), got {self.speed_gate}")
         check_choice("merge", self.merge, MERGES)
         check_choice("segmenter", self.segmenter, SEGMENTERS)
+        check_choice("anchors", self.anchors, ANCHORS)
         if self.speed_gate and self.placement != "motion":
             raise ParameterError("speed_gate", f"keeps peaks placed where the tool is slow, which needs placement "
                                  f"'motion' (a {self.placement!r} peak lies inside the motion); use 0 with "
@@ -265,6 +276,10 @@ def segment_signature(signature: Signature, fluents_at: FluentSource | None = No
         speeds = tool_speeds(time, signature.values, params.cutoff_hz, params.filter_order)
     idx, strength = candidate_peaks(d2, params, active, velocity, speeds)
     cand = time[idx]
+    if params.anchors == "jaw":
+        jaws = range(7, filtered.shape[1], 8)  # the low-passed jaws back in rad (preprocess divides by max |jaw|)
+        events = jaw_events(time, [filtered[:, j] * np.abs(signature.values[:, j]).max() for j in jaws])
+        cand, strength = np.r_[cand, events], np.r_[strength, np.full(len(events), strength.sum() + 1.0)]
     spaced = space_candidates(cand, float(time[0]), float(time[-1]), params, strength)
     if params.segmenter == "ruptures":
         spaced = ruptures_changepoints(time, normalised(signature.values), filtered, active, params.min_spacing_s)

@@ -1,0 +1,89 @@
+"""Changepoints anchored at the recording's jaw events, on synthetic traces with a known number of
+segments."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ringseg.core.model import Signature
+from ringseg.fluents.kinematic import lowpass
+from ringseg.identify.adaptive import jaw_events
+from ringseg.identify.params import IdentifyParams
+from ringseg.identify.segmentation import SegmentationParams, segment_signature
+
+RATE = 100.0
+
+
+def minimum_jerk(t: np.ndarray, t0: float, t1: float, a: float, b: float) -> np.ndarray:
+    s = np.clip((t - t0) / (t1 - t0), 0.0, 1.0)
+    return a + (b - a) * (10 * s**3 - 15 * s**4 + 6 * s**5)
+
+
+def moves_signature(amplitudes: list[float], move_s: float = 2.0, pause_s: float = 2.0,
+                    noise: float = 2e-5, seed: int = 0) -> Signature:
+    """PSM1 x: one minimum-jerk move of each amplitude (m), ``move_s`` long, after ``pause_s`` still;
+    the other features constant, all with white noise (m)."""
+    duration = len(amplitudes) * (move_s + pause_s) + pause_s
+    t = np.arange(0.0, duration, 1.0 / RATE)
+    v = np.zeros((len(t), 16))
+    x, start = 0.05, pause_s
+    for a in amplitudes:
+        v[:, 0] += minimum_jerk(t, start, start + move_s, 0.0, a)
+        start += move_s + pause_s
+    v[:, 0] += x
+    v[:, 1:3] = [-0.02, 0.08]
+    v[:, 8:11] = [-0.05, 0.03, 0.08]
+    v[:, 3:7] = v[:, 11:15] = [0.0, 0.0, 0.0, 1.0]
+    v[:, 7] = v[:, 15] = 0.6
+    v += np.random.default_rng(seed).normal(0.0, noise, v.shape)
+    return Signature(t, v, ("PSM1", "PSM2"))
+
+
+def jaw_signature(times: list[tuple[float, float]]) -> Signature:
+    """A still trace, 12 s, whose PSM2 jaw closes (1 -> 0 rad over 0.5 s) at each (close, open) pair."""
+    sig = moves_signature([], pause_s=12.0)
+    jaw = np.ones(len(sig.time))
+    for close, reopen in times:
+        jaw = np.minimum(jaw, np.interp(sig.time, [close, close + 0.5, reopen, reopen + 0.5], [1, 0, 0, 1]))
+    v = sig.values.copy()
+    v[:, 15] = jaw
+    return Signature(sig.time, v, sig.arms)
+
+
+def events_of(sig: Signature) -> np.ndarray:
+    return jaw_events(sig.time, [lowpass(sig.time, sig.values[:, j], 1.5) for j in (7, 15)])
+
+
+def test_jaw_events_are_each_closing_and_opening():
+    sig = jaw_signature([(3.0, 6.0)])
+    ev = events_of(sig)
+    # the hysteresis thresholds at the thirds of the range: closing crosses 1/3 at 3.33 s, opening 2/3 at 6.33 s
+    assert len(ev) == 2 and abs(ev[0] - 3.33) < 0.05 and abs(ev[1] - 6.33) < 0.05
+
+
+def test_jaw_anchors_are_kept_over_stronger_candidates_nearby():
+    sig = jaw_signature([(3.0, 6.0)])
+    v = sig.values.copy()
+    v[:, 0] += minimum_jerk(sig.time, 6.6, 8.0, 0.0, 0.05)  # a large move starting 0.3 s after the opening
+    sig = Signature(sig.time, v, sig.arms)
+    plain = segment_signature(sig, params=SegmentationParams())
+    anchored = segment_signature(sig, params=SegmentationParams(anchors="jaw"))
+    events = events_of(sig)
+    assert all(np.min(np.abs(anchored.changepoints - e)) < 1e-9 for e in events)
+    assert not all(np.min(np.abs(plain.changepoints - e)) < 1e-9 for e in events)
+    assert len(anchored.changepoints) == 3  # closing, opening, the move's stop: 4 segments
+
+
+def test_jaw_events_alone_cut_a_still_trace_into_their_count_plus_one():
+    sig = jaw_signature([(2.0, 4.0), (6.5, 9.0)])
+    seg = segment_signature(sig, params=SegmentationParams(anchors="jaw"))
+    assert len(seg.bounds()) == 5
+    assert np.allclose(seg.changepoints, events_of(sig))
+
+
+def test_only_recordings_without_a_camera_are_anchored():
+    assert IdentifyParams.for_inputs(frames="kinematic").segmentation.anchors == "jaw"
+    assert IdentifyParams.for_inputs(kind="jigsaws", frames="none").segmentation.anchors == "jaw"
+    for frames in ("twin", "truth", "recorded"):
+        assert IdentifyParams.for_inputs(frames=frames).segmentation.anchors == "none"
+    assert IdentifyParams.for_inputs(frames="none", preset="paper").segmentation.anchors == "none"
