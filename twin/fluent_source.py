@@ -81,7 +81,8 @@ class TwinFluents:
 
         t0 = _time.perf_counter()
         self._result = replay(self.trace, self.scene, progress=False, render_at=times,
-                              noise=DepthNoise() if (self.render and self.noise) else None, seed=self.seed)
+                              noise=DepthNoise() if (self.render and self.noise) else None, seed=self.seed,
+                              pivots=False)
         self._frames.update(self._result.frames)
         self.seconds_replay += _time.perf_counter() - t0
 

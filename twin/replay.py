@@ -26,7 +26,8 @@ class ReplayResult:
         time: (n,) the trace's time base (s).
         rings: ring colour -> (n, 7) centre position and quaternion (x, y, z, w), sign-continuous.
         ring_status: ring colour -> n statuses (``peg:<id>``, ``held:<arm>``, ``falling``, ``base``).
-        jaw_pivot: arm -> (n, 4, 4) jaw-pivot pose read back from PyBullet (replayed arms only).
+        jaw_pivot: arm -> (n, 4, 4) jaw-pivot pose read back from PyBullet (replayed arms only; empty
+            when the replay was asked for no pivots).
         limit_violations: arm -> number of samples with at least one joint outside the limits.
         missing_arms: scene arms the trace does not drive (no arm, or no joints): left parked at q = 0.
         ignored_arms: trace arms the scene has no PSM for.
@@ -81,14 +82,17 @@ def driven_arms(trace: Trace, scene: Scene) -> tuple[list[str], tuple[str, ...],
 
 
 def replay(trace: Trace, scene: Scene, *, progress: bool = True, render_at: Sequence[float] = (),
-           noise=None, seed: int | None = None, with_segmentation: bool = False) -> ReplayResult:
+           noise=None, seed: int | None = None, with_segmentation: bool = False,
+           pivots: bool = True) -> ReplayResult:
     """Replay ``trace`` in a fresh :class:`World` of ``scene``.
 
     Arms are driven from ``ArmTrace.joints`` and ``ArmTrace.jaw`` (no jaw: the ring rules never fire for
     that arm). ``render_at`` times (s, within the recording, else :class:`ParameterError` before any
     work) are rendered with the joints interpolated linearly between the neighbouring samples and the
     rings as at the sample before; ``noise``/``with_segmentation`` as :meth:`World.render`, the k-th frame's
-    noise seeded by ``seed + k``.
+    noise seeded by ``seed + k``. ``pivots`` False leaves ``jaw_pivot`` empty: an arm is then posed in
+    PyBullet only at the samples where a ring rule or a render reads it (the rings and frames are
+    the same).
     """
     times = check_times(trace, render_at)
     arms, missing, ignored = driven_arms(trace, scene)
@@ -128,7 +132,7 @@ def replay(trace: Trace, scene: Scene, *, progress: bool = True, render_at: Sequ
                 jaw = None if jaw_list[a] is None else jaw_list[a][i]
                 world.set_arm_prepared(a, joints[a][i], jaw, indices[a], values[a][i], n_bad[a][i])
             world.step(dts[i])
-            for a in arms:
+            for a in arms if pivots else ():
                 pos, quat = world.jaw_pivot_raw(a)
                 pivot_list[a].append(pos + quat)
             if world.ring_version != version:
@@ -146,7 +150,7 @@ def replay(trace: Trace, scene: Scene, *, progress: bool = True, render_at: Sequ
         names = [s[c][2] for s in snap]
         status[c] = [names[r] for r in rows]
     rings = {c: np.hstack([p[:, :3], continuous_quaternions(p[:, 3:])]) for c, p in ring_pos.items()}
-    pivot_raw = {a: np.asarray(p, dtype=float).reshape(n, 7) for a, p in pivot_list.items()}
+    pivot_raw = {a: np.asarray(p, dtype=float).reshape(n, 7) for a, p in pivot_list.items() if pivots}
     pivots = {a: pose_matrix(p[:, :3], p[:, 3:]) for a, p in pivot_raw.items()}
     return ReplayResult(time=np.asarray(t, float), rings=rings, ring_status=status, jaw_pivot=pivots,
                         limit_violations=violations, missing_arms=missing, ignored_arms=ignored, frames=frames,
