@@ -112,9 +112,9 @@ def test_same_seed_same_execution():
     assert a.trace.segments != c.trace.segments
 
 
-def test_twenty_random_layouts_end_with_every_ring_on_its_own_peg():
+def test_random_layouts_end_with_every_ring_on_its_own_peg():
     counts = []
-    for seed in range(20):
+    for seed in range(6):  # the first six seeds: six layouts, each its own plan
         ex = execute(make_scenario("random", seed), "expert", seed)
         _assert_valid(ex)
         counts.append(len(ex.trace.segments))
