@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import fcntl
+import os
 from pathlib import Path
 
 import pytest
@@ -21,6 +23,32 @@ def shared_path(*parts: str) -> Path:
 @pytest.fixture
 def shared():
     return shared_path
+
+
+def session_folder(tmp_path_factory, name: str) -> Path:
+    """A folder ``name`` shared by every worker of this test session (pytest-xdist's workers each have
+    their own basetemp inside the session's one; a run without workers has only its own)."""
+    base = tmp_path_factory.getbasetemp()
+    root = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+    folder = root / name
+    folder.mkdir(exist_ok=True)
+    return folder
+
+
+def twin_dataset(tmp_path_factory, kind: str, seed: int = 0) -> Path:
+    """The folder of ``ringseg dataset kind --seed seed``, made once per test session and shared by its
+    workers (same seed, same bytes: every test reads the same dataset; none writes into it). The folder
+    is named ``kind`` inside ``seed<seed>/`` (what tests/golden/golden.py reads)."""
+    from ringseg.cli import main
+
+    folder = session_folder(tmp_path_factory, "twin-datasets") / f"seed{seed}"
+    folder.mkdir(exist_ok=True)
+    out = folder / kind
+    with open(folder / f".{kind}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)  # one worker makes it, the others wait and read it
+        if not (out / "manifest.json").is_file():
+            assert main(["dataset", kind, "--seed", str(seed), "--out", str(out)]) == 0
+    return out
 
 
 def write_ros1_bag(path: Path, topics: dict) -> Path:

@@ -17,25 +17,21 @@ import pytest
 sys.path.insert(0, str(Path(__file__).parent / "golden"))
 import golden  # noqa: E402
 
-from conftest import shared_path  # noqa: E402
+from conftest import shared_path, twin_dataset  # noqa: E402
 
 EXPECTED = json.loads(golden.GOLDEN.read_text())
 
 
-@pytest.fixture(scope="module")
-def datasets(tmp_path_factory):
-    """One folder for the twin datasets of every case (each made once, when a case first needs it)."""
-    return tmp_path_factory.mktemp("golden")
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize("group", [pytest.param(g, marks=pytest.mark.xdist_group(f"golden-{g.split('/')[0]}"))
+@pytest.mark.parametrize("group", [pytest.param(g, marks=pytest.mark.xdist_group(f"golden-{g}"))
                                    for g in golden.GROUPS])
-def test_evaluate_reproduces_the_golden_summary(group, datasets):
+def test_evaluate_reproduces_the_golden_summary(group, tmp_path_factory):
     if group == "authors":
         shared_path("ring_transfer_segments")
     elif group == "jigsaws-knot-tying":
         shared_path("jigsaws", "Knot_Tying")
+    kind = group.split("/")[0]
+    datasets = twin_dataset(tmp_path_factory, kind, seed=0).parent if kind in golden.DATASETS else None
     got = golden.compute_group(datasets, group)
     assert sorted(got) == sorted(k for k in EXPECTED if k.startswith(group + "/"))
     for name, summary in got.items():

@@ -8,15 +8,14 @@ import json
 import shutil
 
 import pytest
+from conftest import twin_dataset
 
 from ringseg.cli import main
 
 
 @pytest.fixture(scope="module")
 def test_c(tmp_path_factory):
-    out = tmp_path_factory.mktemp("tc") / "test-c"
-    assert main(["dataset", "test-c", "--seed", "0", "--out", str(out)]) == 0
-    return out
+    return twin_dataset(tmp_path_factory, "test-c", seed=0)
 
 
 def _bags(folder):

@@ -10,6 +10,7 @@ import re
 from pathlib import Path
 
 import pytest
+from conftest import twin_dataset
 
 from ringseg.cli import main
 from ringseg.report.html import ReportInputs, render_report
@@ -129,11 +130,11 @@ def test_the_report_section(recordings):
     assert html.escape(compare(skills).deviations[2][0]) in section  # the novice's strongest deviation is shown
 
 
-def test_a_dataset_folder_as_the_demo_reads_it(tmp_path):
+@pytest.mark.xdist_group("skills-dataset")  # no module fixture: free to run beside the others
+def test_a_dataset_folder_as_the_demo_reads_it(tmp_path_factory):
     from ringseg.skills.inputs import dataset_executions
 
-    assert main(["dataset", "test-c", "--seed", "0", "--out", str(tmp_path / "test-c")]) == 0
-    executions = dataset_executions(tmp_path / "test-c")
+    executions = dataset_executions(twin_dataset(tmp_path_factory, "test-c", seed=0))
     assert [e.group for e in executions] == ["intermediate"] * 4 and all(e.common_frame for e in executions)
     skills = measure_all(executions)
     section = skills_section(skills)  # what the demo's report shows: the four executions with each other
