@@ -4,9 +4,11 @@ view (the dataset's case is in tests/test_cli_promises.py); an interrupt while s
 from __future__ import annotations
 
 import os
+import pty
 import signal
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -19,20 +21,12 @@ ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
 
 @pytest.fixture(scope="module")
 def recording(tmp_path_factory) -> Path:
-    """A 120 s two-arm recording (its replay takes several seconds, longer than start-up)."""
+    """A 30 s two-arm recording: its replay takes about a second, ``replay --every 1.0`` then writes 30
+    frames (a few files each) into its staged folder."""
     from ringseg.io import write_recording
     from twin.example import example_trace
 
-    return write_recording(example_trace(seconds=120.0, frames_hz=0)[0], tmp_path_factory.mktemp("rec") / "run.bag")
-
-
-@pytest.fixture(scope="module")
-def long_recording(tmp_path_factory) -> Path:
-    """A 600 s two-arm recording: ``view`` takes about twice its start-up to replay and draw it."""
-    from ringseg.io import write_recording
-    from twin.example import example_trace
-
-    return write_recording(example_trace(seconds=600.0, frames_hz=0)[0], tmp_path_factory.mktemp("long") / "run.bag")
+    return write_recording(example_trace(seconds=30.0, frames_hz=0)[0], tmp_path_factory.mktemp("rec") / "run.bag")
 
 
 def _staged(folder: Path) -> bool:
@@ -50,6 +44,44 @@ def _interrupt(argv: list[str], folder: Path, sig: int, ready: Callable[[], bool
         time.sleep(0.02)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=120)
+    return _check_interrupted(proc, sig, err)
+
+
+def _interrupt_at_stage(argv: list[str], folder: Path, sig: int, stage: str, timeout: float) -> str:
+    """Run ``ringseg argv`` with stderr on a terminal (where it prints a ``-- <stage>`` line as each
+    stage starts), send ``sig`` once ``stage`` has started (or after ``timeout`` s); its stderr."""
+    main, child = pty.openpty()
+    proc = subprocess.Popen([sys.executable, "-m", "ringseg", *argv], cwd=folder, env=ENV,
+                            stdout=subprocess.PIPE, stderr=child)
+    os.close(child)
+    chunks: list[bytes] = []
+
+    def read() -> None:
+        while True:
+            try:
+                data = os.read(main, 4096)
+            except OSError:  # the child's side is closed
+                return
+            if not data:
+                return
+            chunks.append(data)
+
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+    deadline = time.monotonic() + timeout
+    line = f"-- {stage}\r\n".encode()  # the whole line (a terminal ends lines with CR LF)
+    while time.monotonic() < deadline and line not in b"".join(chunks) and proc.poll() is None:
+        time.sleep(0.02)
+    proc.send_signal(sig)
+    proc.communicate(timeout=120)
+    reader.join(timeout=10)
+    os.close(main)
+    err = b"".join(chunks).decode(errors="replace")
+    assert f"-- {stage}" in err, err  # interrupted during that stage
+    return _check_interrupted(proc, sig, err)
+
+
+def _check_interrupted(proc: subprocess.Popen, sig: int, err: str) -> str:
     assert proc.returncode == 128 + sig, err
     assert err.strip().splitlines()[-1].startswith("error: interrupted") and "Traceback" not in err, err
     return err
@@ -65,16 +97,16 @@ def test_an_interrupted_replay_leaves_nothing(sig, recording, tmp_path):
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
-def test_an_interrupted_view_leaves_nothing(sig, long_recording, tmp_path):
+def test_an_interrupted_view_leaves_nothing(sig, recording, tmp_path):
     work = tmp_path / "w"
     work.mkdir()
-    started = time.monotonic()
-    _interrupt(["view", str(long_recording), "--out", "replay.html"], work, sig,
-               lambda: time.monotonic() - started > 3.0, timeout=10)  # after start-up, during the twin's replay
+    _interrupt_at_stage(["view", str(recording), "--out", "replay.html"], work, sig, "replaying in the twin",
+                        timeout=60)
     assert list(work.iterdir()) == []
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("cli-interrupts-demo")  # no module fixture: free to run beside the others
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_an_interrupted_demo_leaves_nothing(sig, tmp_path):
     work = tmp_path / "w"
