@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
+from conftest import twin_dataset
 
 from ringseg.core.errors import ParameterError
 from ringseg.core.model import JAW_CLOSED_RAD, SHORT_ACTIONS
+from ringseg.io.labels import read_labels
 from ringseg.io.scene import default_scene
 from twin import motion as mo
-from twin.dataset import items, perform
+from twin.dataset import items
 from twin.operators import PROFILES, get_operator
 
 
@@ -90,15 +94,18 @@ def test_the_autonomous_profile_replays_without_human_variability():
     assert not np.any(mo.tremor(1000, 100.0, robot, rng))
 
 
-def test_test_a_durations_match_the_paper():
-    """Paper, Test A: gripper actions and extract 1.05 +- 1.09 s, moves 3.69 +- 2.90 s (means within 25 %)."""
+def test_test_a_durations_match_the_paper(tmp_path_factory):
+    """Paper, Test A: gripper actions and extract 1.05 +- 1.09 s, moves 3.69 +- 2.90 s (means within 25 %).
+    The executions are those of ``ringseg dataset test-a --seed 0`` (the twin's labels beside each)."""
+    folder = twin_dataset(tmp_path_factory, "test-a", seed=0)
+    recordings = json.loads((folder / "manifest.json").read_text())["recordings"]
+    assert [(r["path"], r["operator"]) for r in recordings] == [(f"{it.name}.bag", it.operator) for it in items("test-a", 0)]
     short, moves, per_op = [], [], {}
-    for it in items("test-a", 0):
-        ex = perform(it)
-        for s in ex.trace.segments:
+    for rec in recordings:
+        for s in read_labels(folder / rec["labels"]):
             (short if s.action in SHORT_ACTIONS else moves).append(s.duration)
             if s.action not in SHORT_ACTIONS:
-                per_op.setdefault(it.operator, []).append(s.duration)
+                per_op.setdefault(rec["operator"], []).append(s.duration)
     assert len(short) + len(moves) == 9 * 34
     assert abs(np.mean(short) - 1.05) < 0.25 * 1.05, np.mean(short)
     assert abs(np.mean(moves) - 3.69) < 0.25 * 3.69, np.mean(moves)
