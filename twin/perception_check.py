@@ -65,7 +65,7 @@ def frames_at(trace: Trace, scene: Scene, times: Sequence[float], *, noise: bool
 
     stage(f"replaying {where} in the twin ({len(times)} frames)")
     res = replay(trace, scene, render_at=times if source == "twin" else (), noise=None, with_segmentation=True,
-                 progress=None)
+                 progress=None, pivots=False)
     calib = None if all(a.position is not None for a in trace.arms.values()) else scene.board_from_rcm
     cases = []
     away = {c: np.array([10.0 + i, 10.0, -5.0, 0.0, 0.0, 0.0, 1.0]) for i, c in enumerate(res.rings)}

@@ -124,7 +124,7 @@ def run(args: argparse.Namespace) -> int:
         if len(ts) > args.max_frames:
             raise ParameterError("--max-frames", f"the clip {a:.2f}-{b:.2f} s has {len(ts)} frames, more than {args.max_frames}")
     stage(f"replaying {len(trace.time)} samples in the twin")
-    replayed = replay(trace, scene, progress=True)
+    replayed = replay(trace, scene, progress=True, pivots=False)  # the clip reads the rings; the arms are posed anew
     scene_arms = list(scene.board_from_rcm)
 
     def labeller(seg):
