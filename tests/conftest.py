@@ -25,9 +25,9 @@ def shared():
     return shared_path
 
 
-def session_folder(tmp_path_factory, name: str) -> Path:
-    """A folder ``name`` shared by every worker of this test session (pytest-xdist's workers each have
-    their own basetemp inside the session's one; a run without workers has only its own)."""
+def run_folder(tmp_path_factory, name: str) -> Path:
+    """A folder ``name`` shared by every worker of this pytest run (pytest-xdist's workers each have
+    their own basetemp inside the run's one; a run without workers has only its own)."""
     base = tmp_path_factory.getbasetemp()
     root = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
     folder = root / name
@@ -36,12 +36,12 @@ def session_folder(tmp_path_factory, name: str) -> Path:
 
 
 def twin_dataset(tmp_path_factory, kind: str, seed: int = 0) -> Path:
-    """The folder of ``ringseg dataset kind --seed seed``, made once per test session and shared by its
+    """The folder of ``ringseg dataset kind --seed seed``, made once per pytest run and shared by its
     workers (same seed, same bytes: every test reads the same dataset; none writes into it). The folder
     is named ``kind`` inside ``seed<seed>/`` (what tests/golden/golden.py reads)."""
     from ringseg.cli import main
 
-    folder = session_folder(tmp_path_factory, "twin-datasets") / f"seed{seed}"
+    folder = run_folder(tmp_path_factory, "twin-datasets") / f"seed{seed}"
     folder.mkdir(exist_ok=True)
     out = folder / kind
     with open(folder / f".{kind}.lock", "w") as lock:
