@@ -11,7 +11,7 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import sosfilt, sosfilt_zi
+from scipy.signal import find_peaks, peak_widths, sosfilt, sosfilt_zi
 
 from ringseg.core.errors import ParameterError
 from ringseg.identify.signal import lowpass_sos
@@ -109,3 +109,25 @@ class Window:
 
     def nbytes(self) -> int:
         return int(self._buf.nbytes)
+
+
+def column_peaks(d2: np.ndarray, params, search: np.ndarray, velocity: np.ndarray | None,
+                 peak_max: np.ndarray) -> list[tuple[int, np.ndarray, np.ndarray]]:
+    """Per feature searched: ``(column, placed rows, peak rows)`` of |d2| (n, 16), the peaks of
+    :func:`ringseg.identify.peaks.feature_peaks` (height ``alpha`` x ``peak_max``, the edges of the
+    Savitzky-Golay window masked, the same placement) with the row of each peak itself, so that
+    tracks reading different features can share one search and sum their own strengths there.
+    The peak rows are floats (they ride through :func:`ringseg.identify.peaks.gate_by_speed` as
+    its strengths)."""
+    edge = params.savgol_window // 2
+    inner = np.abs(d2[edge:len(d2) - edge])
+    out = []
+    for j in np.flatnonzero(search):
+        at, _ = find_peaks(inner[:, j], height=params.alpha * peak_max[j])
+        placed = at
+        if params.placement == "motion" and len(at):
+            _, _, left, right = peak_widths(inner[:, j], at, rel_height=params.onset_height)
+            slowing = d2[at + edge, j] * velocity[at + edge, j] < 0
+            placed = np.where(slowing, np.floor(right), np.ceil(left)).astype(int)
+        out.append((int(j), placed + edge, (at + edge).astype(float)))
+    return out

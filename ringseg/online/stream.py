@@ -47,12 +47,12 @@ from ringseg.core.model import arm_columns
 from ringseg.core.rotations import continuous_quaternions
 from ringseg.fluents.registry import match_atom
 from ringseg.identify.features import FeatureParams, segment_features
-from ringseg.identify.peaks import feature_peaks, gate_by_speed, union_peaks
+from ringseg.identify.peaks import gate_by_speed, union_peaks
 from ringseg.identify.segmentation import SegmentationParams
 from ringseg.identify.signal import QUAT_BLOCKS, second_derivative
 from ringseg.identify.spacing import heaviest_spaced
 from ringseg.identify.tracks import arm_atoms
-from ringseg.online.filters import FixedLagLowpass, Window
+from ringseg.online.filters import FixedLagLowpass, Window, column_peaks
 from ringseg.online.records import ClosedSegment, ReferenceScales, StreamError
 
 FluentSource = Callable[[float], "frozenset | None"]
@@ -181,11 +181,17 @@ class OnlineSegmenter:
             for tr in self.tracks_:
                 tr.seg_start = self.t0_
                 tr.seg_fluents = self._segment_atoms(tr, self._read_fluents(self.t0_))
-        self.t_last_ = float(time[-1])
-        self._raw.append(np.column_stack([time, values]))
-        self._lp.push(values / self.scales.scale)
-        if self._lp.end_ - self._last_process >= self._hop:
-            out.extend(self._process(final=False))
+        rows = np.column_stack([time, values])
+        i = 0
+        while i < len(rows):  # processed every hop samples exactly, however the samples are chunked
+            take = min(len(rows) - i, self._hop - (self._lp.end_ - self._last_process))
+            piece = rows[i:i + take]
+            i += take
+            self.t_last_ = float(piece[-1, 0])
+            self._raw.append(piece)
+            self._lp.push(piece[:, 1:] / self.scales.scale)
+            if self._lp.end_ - self._last_process >= self._hop:
+                out.extend(self._process(final=False))
         return out
 
     def close(self) -> list[ClosedSegment]:
@@ -272,17 +278,21 @@ class OnlineSegmenter:
             velocity = np.zeros_like(filt)
             if loud.any():
                 velocity[:, loud] = np.gradient(filt[:, loud], time, axis=0)
+        # each feature's peaks are searched once and shared by the tracks; a track's strengths sum
+        # over its own active features (as offline, where the other arm of a per-arm track is idle)
+        searched = self.active_ & loud
+        peaks = column_peaks(d2, self.params, searched, velocity, self.scales.peak_max) if searched.any() else []
+        if peaks:
+            peaks = gate_by_speed(peaks, speeds if self.params.speed_gate else None, self.params.speed_gate,
+                                  self.scales.top_speed)
+        inner = np.abs(d2) / np.where(self.scales.peak_max > 0, self.scales.peak_max, np.inf)
         out: list[ClosedSegment] = []
         for tr in self.tracks_:
-            active = self.active_ & tr.columns
-            sp = speeds
-            if sp is not None and tr.slot is not None:
-                sp = np.where(np.arange(2) == tr.slot, sp, 0.0)
-            if (active & loud).any():
-                found = gate_by_speed(feature_peaks(d2, self.params, active, velocity, self.scales.peak_max, loud),
-                                      sp if self.params.speed_gate else None, self.params.speed_gate,
-                                      self.scales.top_speed)
-                idx, strength = union_peaks(found)
+            on = self.active_ & tr.columns & (self.scales.peak_max > 0)
+            mine = [(j, placed, at) for j, placed, at in peaks if on[j]]
+            if mine:
+                total = inner[:, on].sum(axis=1)
+                idx, strength = union_peaks([(j, placed, total[at.astype(int)]) for j, placed, at in mine])
             else:
                 idx, strength = np.zeros(0, dtype=int), np.zeros(0)
             ct = time[idx] if len(idx) else np.zeros(0)
