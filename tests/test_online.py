@@ -137,3 +137,39 @@ def test_play_releases_chunks_at_the_rate_and_json_lines_are_whole(tmp_path):
         assert text.endswith("\n") and len(text.splitlines()) == i + 1  # flushed whole, line by line
     out.close()
     assert [json.loads(x)["i"] for x in (tmp_path / "s.jsonl").read_text().splitlines()] == list(range(50))
+
+
+def test_shared_peak_search_finds_the_offline_peaks_of_every_feature():
+    from ringseg.identify.peaks import feature_peaks
+    from ringseg.online.filters import column_peaks
+
+    rng = np.random.default_rng(3)
+    t = np.arange(400) / FS
+    base = np.sin(2 * np.pi * rng.uniform(0.2, 1.5, 16)[None, :] * t[:, None] + rng.uniform(0, 6, 16))
+    d2 = base * rng.uniform(0.5, 3, 16) + 0.2 * rng.standard_normal((400, 16))
+    velocity = np.gradient(d2, axis=0)
+    peak_max = np.abs(d2).max(axis=0)
+    search = rng.random(16) < 0.7
+    for placement in ("peak", "motion"):
+        params = SegmentationParams(placement=placement)
+        ours = column_peaks(d2, params, search, velocity, peak_max)
+        theirs = feature_peaks(d2, params, None, velocity, peak_max, search)
+        assert [j for j, _, _ in ours] == [j for j, _, _ in theirs] == list(np.flatnonzero(search))
+        total = (np.abs(d2) / peak_max).sum(axis=1)
+        for (_, placed, at), (_, idx, strength) in zip(ours, theirs):
+            assert len(idx) > 0
+            assert np.array_equal(placed, idx)
+            assert np.allclose(total[at.astype(int)], strength)
+
+
+def test_segments_do_not_depend_on_how_the_stream_is_chunked():
+    sig = _moves()
+    params = SegmentationParams(tracks="joint")
+    runs = []
+    for chunk in (1, 7, 25, 333):
+        seg = OnlineSegmenter(ReferenceScales.of(sig, params), params)
+        out = [s for i in range(0, len(sig.time), chunk) for s in seg.push(sig.time[i:i + chunk], sig.values[i:i + chunk])]
+        out += seg.close()
+        runs.append([(s.start, s.end, s.decided_at) for s in out])
+    assert len(runs[0]) >= 3
+    assert all(r == runs[0] for r in runs[1:])

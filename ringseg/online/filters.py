@@ -117,17 +117,31 @@ def column_peaks(d2: np.ndarray, params, search: np.ndarray, velocity: np.ndarra
     :func:`ringseg.identify.peaks.feature_peaks` (height ``alpha`` x ``peak_max``, the edges of the
     Savitzky-Golay window masked, the same placement) with the row of each peak itself, so that
     tracks reading different features can share one search and sum their own strengths there.
-    The peak rows are floats (they ride through :func:`ringseg.identify.peaks.gate_by_speed` as
-    its strengths)."""
+
+    The columns searched are laid end to end, each followed by a wall higher than any |d2|, and
+    searched by one ``find_peaks`` and one ``peak_widths`` call: a wall stops a peak's base and
+    width search as the end of a column does, and no column's first or last sample is a peak, so
+    the peaks are those of one call per column. The peak rows are floats (they ride through
+    :func:`ringseg.identify.peaks.gate_by_speed` as its strengths)."""
     edge = params.savgol_window // 2
+    cols = np.flatnonzero(search)
     inner = np.abs(d2[edge:len(d2) - edge])
-    out = []
-    for j in np.flatnonzero(search):
-        at, _ = find_peaks(inner[:, j], height=params.alpha * peak_max[j])
-        placed = at
-        if params.placement == "motion" and len(at):
-            _, _, left, right = peak_widths(inner[:, j], at, rel_height=params.onset_height)
-            slowing = d2[at + edge, j] * velocity[at + edge, j] < 0
-            placed = np.where(slowing, np.floor(right), np.ceil(left)).astype(int)
-        out.append((int(j), placed + edge, (at + edge).astype(float)))
-    return out
+    n = len(inner)
+    if not len(cols) or n < 3:
+        return [(int(j), np.zeros(0, dtype=int), np.zeros(0)) for j in cols]
+    wall = 2.0 * float(inner[:, cols].max()) + 1.0
+    laid = np.full((len(cols), n + 1), wall)
+    laid[:, :n] = inner[:, cols].T
+    heights = np.empty_like(laid)
+    heights[:] = (params.alpha * np.asarray(peak_max, dtype=float)[cols])[:, None]
+    heights[:, n] = 0.0
+    x = laid.ravel()
+    at, _ = find_peaks(x, height=heights.ravel())
+    at = at[(at % (n + 1)) != n]  # the walls themselves
+    which, row = np.divmod(at, n + 1)
+    placed = row
+    if params.placement == "motion" and len(at):
+        _, _, left, right = peak_widths(x, at, rel_height=params.onset_height)
+        slowing = d2[row + edge, cols[which]] * velocity[row + edge, cols[which]] < 0
+        placed = np.where(slowing, np.floor(right), np.ceil(left)).astype(int) - which * (n + 1)
+    return [(int(j), placed[which == k] + edge, (row[which == k] + edge).astype(float)) for k, j in enumerate(cols)]

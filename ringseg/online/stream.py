@@ -56,6 +56,7 @@ from ringseg.online.filters import FixedLagLowpass, Window, column_peaks
 from ringseg.online.records import ClosedSegment, ReferenceScales, StreamError
 
 FluentSource = Callable[[float], "frozenset | None"]
+_POSITIONS = np.isin(np.arange(16), [0, 1, 2, 8, 9, 10])  # the tools' x y z columns
 
 
 @dataclass
@@ -257,27 +258,30 @@ class OnlineSegmenter:
             return []
         time = self._raw.view()[start - self._raw.start_:end - self._raw.start_, 0]
         d2 = second_derivative(time, filt, self.params)
-        speeds = None
-        if self.params.speed_gate or self.mode_ == "auto":
-            speeds = np.stack([np.linalg.norm(np.gradient(filt[:, arm_columns(s)][:, :3] * self.scales.scale[arm_columns(s)][:3],
-                                                          time, axis=0), axis=1) for s in (0, 1)], axis=1)
-            new = max(self._speed_idx, start) - start
-            moving = speeds[new:] > self.track_speed_mps if self.mode_ == "auto" else None
-            if moving is not None:
-                self._either += int((moving[:, 0] | moving[:, 1]).sum())
-                self._both += int((moving[:, 0] & moving[:, 1]).sum())
-            self._speed_idx = end
         half = self.params.savgol_window // 2
         frontier = float(time[-1]) if final else float(time[-1 - self._lag - half]) - self.lookahead_s
         # features whose |d2| reaches its peak height near the frontier: the others have no new peak
         recent = time >= min(self._frontier, frontier) - self.quiet_s
         height = self.params.alpha * self.scales.peak_max
         loud = (np.abs(d2[recent]) > height).any(axis=0) if recent.any() else np.zeros(16, dtype=bool)
-        velocity = None
-        if self.params.placement == "motion":  # read only at the peaks of the features searched
-            velocity = np.zeros_like(filt)
-            if loud.any():
-                velocity[:, loud] = np.gradient(filt[:, loud], time, axis=0)
+        # one gradient for the tool speeds (positions) and the placement's velocity (loud features)
+        speed = bool(self.params.speed_gate) or self.mode_ == "auto"
+        motion = self.params.placement == "motion"
+        wanted = (_POSITIONS & speed) | (loud & motion)
+        grad = np.zeros_like(filt)
+        if wanted.any():
+            grad[:, wanted] = np.gradient(filt[:, wanted], time, axis=0)
+        speeds = None
+        if speed:
+            speeds = np.stack([np.linalg.norm(grad[:, 8 * s:8 * s + 3] * self.scales.scale[8 * s:8 * s + 3], axis=1)
+                               for s in (0, 1)], axis=1)
+            new = max(self._speed_idx, start) - start
+            if self.mode_ == "auto":
+                moving = speeds[new:] > self.track_speed_mps
+                self._either += int((moving[:, 0] | moving[:, 1]).sum())
+                self._both += int((moving[:, 0] & moving[:, 1]).sum())
+            self._speed_idx = end
+        velocity = grad if motion else None  # read only at the peaks of the features searched
         # each feature's peaks are searched once and shared by the tracks; a track's strengths sum
         # over its own active features (as offline, where the other arm of a per-arm track is idle)
         searched = self.active_ & loud
