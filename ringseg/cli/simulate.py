@@ -1,5 +1,11 @@
-"""`ringseg simulate --scenario S --operator O --seed N --out FILE`: one labelled ring-transfer recording
-performed in the twin (FILE.bag or FILE.mcap, with FILE.labels.json and FILE.scene.json beside it)."""
+"""`ringseg simulate --scenario S --operator O --seed N --out FILE [--realtime [RATE]]`: one labelled
+ring-transfer recording performed in the twin (FILE.bag or FILE.mcap, with FILE.labels.json and
+FILE.scene.json beside it).
+
+``--realtime``: the recording grows at the speed of the execution (RATE x real time, default 1) so
+that another process can follow it (``ringseg watch``): an .mcap, or a ROS 2 bag folder (a name
+without a suffix), written chunk by chunk (:func:`ringseg.online.grow.write_growing`); its sidecars
+are written first. On an error or Ctrl-C the partial recording is removed."""
 
 from __future__ import annotations
 
@@ -19,6 +25,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--frames-hz", type=positive_float, default=None, metavar="HZ",
                    help="also record the scene camera's RGB-D frames at HZ (slow: about 0.3 s a frame)")
     p.add_argument("--overwrite", action="store_true", help="replace FILE and its sidecars if they exist")
+    p.add_argument("--realtime", type=float, nargs="?", const=1.0, default=None, metavar="RATE",
+                   help="write the recording as the execution runs, at RATE x real time (default 1): "
+                        "an .mcap or a ROS 2 bag folder (no suffix) that grows, for `ringseg watch`")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -32,6 +41,8 @@ def run(args: argparse.Namespace) -> int:
     from twin.scenarios import make_scenario
 
     out = Path(args.out)
+    if args.realtime is not None:
+        return _realtime(args, out)
     if out.suffix.lower() not in (".bag", ".mcap"):
         raise InputFileError(out, "expected a .bag (ROS 1) or .mcap (ROS 2) file name")
     for target in (out, labels_path_for(out), scene_path_for(out)):
@@ -44,4 +55,46 @@ def run(args: argparse.Namespace) -> int:
     print(f"{out}: {scenario.name} by {args.operator} (seed {args.seed}), {ex.trace.duration:.1f} s, "
           f"{entry['actions']} actions, {len(ex.frames)} camera frames; labels {labels_path_for(out).name}, "
           f"scene {scene_path_for(out).name}")
+    return 0
+
+
+def _realtime(args: argparse.Namespace, out: Path) -> int:
+    """The recording written as the execution runs (see the module doc)."""
+    import shutil
+
+    from ringseg.core.errors import OutputError, ParameterError
+    from ringseg.core.output import check_output_file
+    from ringseg.io.labels import labels_path_for, write_labels
+    from ringseg.io.scene import scene_path_for, write_scene
+    from ringseg.online.grow import write_growing
+    from twin.execute import execute
+    from twin.operators import get_operator
+    from twin.scenarios import make_scenario
+
+    if out.suffix and out.suffix.lower() != ".mcap":
+        raise InputFileError(out, "--realtime writes an .mcap file or a ROS 2 bag folder (a name without a suffix)")
+    if args.frames_hz is not None:
+        raise ParameterError("--frames-hz", "camera frames are not written with --realtime")
+    if not args.realtime >= 0:
+        raise ParameterError("--realtime", f"expected a rate >= 0 (0: as fast as possible), got {args.realtime}")
+    for target in (labels_path_for(out), scene_path_for(out)):
+        check_output_file(target, overwrite=args.overwrite)
+    if out.exists():
+        if not args.overwrite:
+            raise OutputError(out, "exists; give --overwrite to replace it")
+        shutil.rmtree(out) if out.is_dir() else out.unlink()
+    get_operator(args.operator)
+    scenario = make_scenario(args.scenario, args.seed)
+    ex = execute(scenario, args.operator, args.seed)
+    write_labels(labels_path_for(out), ex.trace.segments or ())
+    write_scene(scenario.scene, scene_path_for(out))
+    print(f"{out}: {scenario.name} by {args.operator} (seed {args.seed}), {ex.trace.duration:.1f} s, "
+          f"written at {args.realtime:g} x real time", flush=True)
+    try:
+        write_growing(ex.trace, out, args.realtime)
+    except BaseException:
+        for side in (labels_path_for(out), scene_path_for(out)):
+            side.unlink(missing_ok=True)
+        raise
+    print(f"{out}: complete", flush=True)
     return 0

@@ -1,10 +1,12 @@
 """Sources of samples for the online identifier, and its output: a recording played back at a
-rate, and JSON lines written whole.
+rate, a recording followed while another process writes it, and JSON lines written whole.
 
 :func:`play` yields ``(time (m,), values (m, 16))`` chunks of a trace's signature, ``chunk_s`` of
 stream each, sleeping so that stream time runs at ``rate`` x the wall clock (``rate`` 0: no
-sleeping). :class:`JsonLines` appends one JSON object per line with a single ``write`` and a flush,
-so a reader never sees half a line.
+sleeping). :func:`follow` yields the same from an MCAP file or ROS 2 bag folder being written
+(:mod:`ringseg.online.tail`, :mod:`ringseg.online.samples`), every ``poll_s``, until the writer
+closes it or nothing new came for ``idle_s``. :class:`JsonLines` appends one JSON object per line
+with a single ``write`` and a flush, so a reader never sees half a line.
 """
 
 from __future__ import annotations
@@ -19,6 +21,8 @@ import numpy as np
 
 from ringseg.core.errors import ParameterError
 from ringseg.core.model import Trace
+from ringseg.online.samples import SampleStream
+from ringseg.online.tail import McapTail
 
 
 def play(trace: Trace, rate: float = 1.0, chunk_s: float = 0.1,
@@ -41,6 +45,35 @@ def play(trace: Trace, rate: float = 1.0, chunk_s: float = 0.1,
                 sleep(wait)
         yield t[lo:hi], sig.values[lo:hi]
         lo = hi
+
+
+def follow(path: str | Path, idle_s: float | None = None, poll_s: float = 0.05, warn=print,
+           clock=_time.monotonic, sleep=_time.sleep, stopped: list | None = None) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+    """The signature rows of the recording at ``path`` as they are written, in chunks of what each
+    poll settled; ends when the writer closes the file or, with ``idle_s``, when no byte came for
+    ``idle_s`` s (then the samples still unsettled are released). ``stopped``: a list the reason
+    is appended to (``"closed"`` or ``"idle"``)."""
+    if idle_s is not None and not idle_s > 0:
+        raise ParameterError("--idle", f"expected a number of seconds > 0, got {idle_s}")
+    tail = McapTail(path)
+    samples = SampleStream(str(path), warn)
+    heard = clock()
+    while True:
+        before = tail.bytes_read
+        msgs = tail.poll()
+        samples.add(msgs, tail.channels)
+        if tail.bytes_read != before:
+            heard = clock()
+        idle = idle_s is not None and clock() - heard >= idle_s
+        t, v = samples.ready(final=tail.ended or idle)
+        if len(t):
+            yield t, v
+        if tail.ended or idle:
+            if stopped is not None:
+                stopped.append("closed" if tail.ended else "idle")
+            return
+        if not msgs:
+            sleep(poll_s)
 
 
 class JsonLines:
