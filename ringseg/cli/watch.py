@@ -8,10 +8,11 @@ SOURCE is played at ``--rate`` (1: real time, 0: as fast as possible) when it is
 recording; an MCAP file or ROS 2 bag folder (MCAP storage) that another process is still writing
 (an MCAP without its closing magic, a folder without metadata.yaml; or any with ``--follow``,
 which also waits for it to appear) is followed as ``tail -f`` does, until the writer closes it or
-nothing new came for ``--idle`` s. Lag behind the writer: a segment is written at most the
-identifier's decision delay (``lag_s + savgol_window / 2 / rate + lookahead_s + horizon_s +
-hop_s``: 1.35 s of stream by default) plus one poll (0.05 s) after the samples that decide it are
-in the file.
+nothing new came for ``--idle`` s. Lag behind the writer: a segment is written one poll (0.05 s)
+after the samples that decide it are in the file; the identifier decides it ``lag_s +
+savgol_window / 2 / rate + lookahead_s + horizon_s`` (+ up to ``hop_s``) after its end, 1.35 s of
+stream by default, longer while candidate changepoints keep coming within ``horizon_s`` of each
+other (up to ``max_cluster_s``; on Test C the median delay is 1.41 s, the 95th percentile 2.23 s).
 
 Bad input mid-stream is reported on one line with its stream time. Where the stream can go on it
 does: a message that does not decode is left out, samples whose time goes backwards are dropped.
@@ -74,7 +75,8 @@ def run(args: argparse.Namespace) -> int:
     if args.frames != "none":
         from twin.fluent_source import fluent_sources
 
-        sources = lambda inputs: fluent_sources(inputs, args.frames)  # noqa: E731
+        def sources(inputs):
+            return fluent_sources(inputs, args.frames)
     oi, _ = fit_reference(args.reference, params, sources)
     fluents_at = None
     if followed:
@@ -99,6 +101,11 @@ def run(args: argparse.Namespace) -> int:
         live = LiveWatch(args.source, None if followed else trace)
     out = JsonLines(args.out)
     oi.start(fluents_at)
+    if followed:
+        seg = oi.segmenter_
+        lag = seg.lag_s + oi.params.segmentation.savgol_window // 2 * seg.dt + seg.lookahead_s + seg.horizon_s + seg.hop_s
+        print(f"watch: following {args.source} (a segment is written {lag:.2f} s of stream after its end, more while "
+              "candidate changepoints follow each other, plus one poll)", file=sys.stderr, flush=True)
     status = _stream(oi, chunks, out, args.source, live)
     if followed and status == 0 and stopped and stopped[-1] == "idle":
         print(f"watch: {args.source}: nothing new for {args.idle:g} s; stream closed", file=sys.stderr)
@@ -131,6 +138,8 @@ def _stream(oi, chunks, out, source: str, live) -> int:
             try:
                 segs = oi.push(t, v)
             except StreamError as exc:
+                for s in exc.decided:
+                    out.write(s.to_dict())
                 print(f"error: {source}: {exc.what}", file=sys.stderr)
                 status = 2
                 break

@@ -57,7 +57,7 @@ def write_growing(trace: Trace, path: str | Path, rate: float = 1.0, slice_s: fl
             os.link(mcap, path)  # the growing file under its own name (the same inode)
         bufs = [b for _, _, b in topics]
         ends = np.searchsorted(ts, stamps[0] + np.arange(1, int(np.ceil((t[-1] - t[0]) / slice_s)) + 2)
-                               * int(round(slice_s * 1e9)), side="left")
+                               * round(slice_s * 1e9), side="left")
         wall0, lo = clock(), 0
         for hi in ends:
             for k in range(lo, int(hi)):

@@ -25,7 +25,7 @@ from ringseg.core.errors import ParameterError
 from ringseg.core.model import SHORT_ACTIONS, Trace
 from ringseg.identify.features import SegmentFeatures
 from ringseg.identify.params import IdentifyParams
-from ringseg.online.records import ClosedSegment, ReferenceScales
+from ringseg.online.records import ClosedSegment, ReferenceScales, StreamError
 from ringseg.online.stream import FluentSource, OnlineSegmenter
 
 
@@ -156,7 +156,11 @@ class OnlineIdentifier:
     def push(self, time: np.ndarray, values: np.ndarray) -> list[OnlineSegment]:
         """New samples (``time`` (m,) s, ``values`` (m, 16) signature rows in their own units):
         the segments decided by them, labelled."""
-        return self._label(self.segmenter_.push(time, values))
+        try:
+            return self._label(self.segmenter_.push(time, values))
+        except StreamError as exc:  # the segments decided before the refused sample, labelled
+            exc.decided = self._label(exc.decided)
+            raise
 
     def close(self) -> list[OnlineSegment]:
         """The stream ended: the segments still open, labelled."""

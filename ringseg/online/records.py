@@ -3,7 +3,7 @@ closes, and the error of a bad stream."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -11,11 +11,25 @@ from ringseg.core.errors import InputFileError
 from ringseg.core.model import Signature
 from ringseg.identify.features import SegmentFeatures
 from ringseg.identify.segmentation import SegmentationParams
-from ringseg.identify.signal import QUAT_BLOCKS, preprocess, sample_rate, second_derivative, tool_speeds
+from ringseg.identify.signal import (
+    QUAT_BLOCKS,
+    preprocess,
+    sample_rate,
+    second_derivative,
+    tool_speeds,
+)
 
 
 class StreamError(InputFileError):
-    """A sample that cannot be used mid-stream (time going backwards, a gap, a bad value)."""
+    """A sample that cannot be used mid-stream (time going backwards, a gap, a bad value).
+
+    ``decided``: the segments decided by the samples of the same push before the refused one
+    (they were taken), so that nothing decided is lost."""
+
+    def __init__(self, where, what: str, at: int = 0):
+        super().__init__(where, what)
+        self.at = at  # the refused sample's index in its push
+        self.decided: list = []
 
 
 @dataclass(frozen=True)
@@ -81,3 +95,20 @@ class ClosedSegment:
     features: SegmentFeatures
     decided_at: float
     arms: tuple[str, ...] = ()
+
+
+@dataclass
+class TrackState:
+    """One timeline's decision state in the online segmenter (candidates pending, the last changepoint, fluents)."""
+
+    slot: int | None
+    name: str | None
+    columns: np.ndarray                     # (16,) Booleans: the features this track reads
+    pending_t: list = field(default_factory=list)
+    pending_w: list = field(default_factory=list)
+    last_cp: float = -np.inf                # the last decided (spaced) changepoint
+    seg_start: float = 0.0                  # the open segment's start
+    seg_fluents: frozenset | None = None    # its f2 atoms
+    previous: frozenset | None = None       # the fluent filter's previous set
+    decided_to: float = -np.inf            # candidates up to here are decided
+    taken: dict = field(default_factory=dict)  # candidate times taken lately (ordered)

@@ -56,7 +56,7 @@ class SampleStream:
 
     def __init__(self, where: str, warn: Callable[[str], None], gap_threshold_s: float = 0.1):
         self.where, self.warn = where, warn
-        self.tol = int(round(gap_threshold_s * 1e9))
+        self.tol = round(gap_threshold_s * 1e9)
         self.typestore = get_typestore(Stores.ROS2_HUMBLE)
         self.roles: dict[str, dict[str, str]] | None = None
         self.topics: dict[str, _Topic] = {}

@@ -38,7 +38,6 @@ handful of pending candidates, and O(1) counters.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -53,27 +52,15 @@ from ringseg.identify.signal import QUAT_BLOCKS, second_derivative
 from ringseg.identify.spacing import heaviest_spaced
 from ringseg.identify.tracks import arm_atoms
 from ringseg.online.filters import FixedLagLowpass, Window, column_peaks
-from ringseg.online.records import ClosedSegment, ReferenceScales, StreamError
+from ringseg.online.records import (
+    ClosedSegment,
+    ReferenceScales,
+    StreamError,
+    TrackState,
+)
 
 FluentSource = Callable[[float], "frozenset | None"]
 _POSITIONS = np.isin(np.arange(16), [0, 1, 2, 8, 9, 10])  # the tools' x y z columns
-
-
-@dataclass
-class _Track:
-    """One timeline's decision state (candidates pending, the last changepoint, fluents)."""
-
-    slot: int | None
-    name: str | None
-    columns: np.ndarray                     # (16,) Booleans: the features this track reads
-    pending_t: list = field(default_factory=list)
-    pending_w: list = field(default_factory=list)
-    last_cp: float = -np.inf                # the last decided (spaced) changepoint
-    seg_start: float = 0.0                  # the open segment's start
-    seg_fluents: frozenset | None = None    # its f2 atoms
-    previous: frozenset | None = None       # the fluent filter's previous set
-    decided_to: float = -np.inf            # candidates up to here are decided
-    taken: dict = field(default_factory=dict)  # candidate times taken lately (ordered)
 
 
 class OnlineSegmenter:
@@ -121,7 +108,7 @@ class OnlineSegmenter:
         self._filt = Window(cap, 16)      # normalised, low-passed, settled (lag_s behind)
         self._hop = max(int(round(hop_s * rate)), 1)
         self._min_ranges = self.params.min_ranges(16)
-        self.tracks_: list[_Track] = []
+        self.tracks_: list[TrackState] = []
         self.mode_ = "joint"
         self.t0_: float | None = None
         self.t_last_: float | None = None
@@ -151,12 +138,12 @@ class OnlineSegmenter:
         self.tracks_ = []
         everything = np.ones(16, dtype=bool)
         if tracks in ("joint", "auto"):
-            self.tracks_.append(_Track(None, None, everything))
+            self.tracks_.append(TrackState(None, None, everything))
         if tracks in ("apart", "auto"):
             for slot in (0, 1):
                 cols = np.zeros(16, dtype=bool)
                 cols[arm_columns(slot)] = True
-                self.tracks_.append(_Track(slot, self.arms[slot], cols))
+                self.tracks_.append(TrackState(slot, self.arms[slot], cols))
 
     # -- the stream ---------------------------------------------------------------------------
 
@@ -173,7 +160,12 @@ class OnlineSegmenter:
             return []
         if values.shape[1] != 16:
             raise ParameterError("values", f"expected (m, 16) signature rows, got {values.shape}")
-        self._check_time(time)
+        try:
+            self._check_time(time)
+        except StreamError as exc:  # the samples before the refused one are taken
+            if exc.at:
+                exc.decided = self.push(time[:exc.at], values[:exc.at])
+            raise
         values = np.where(np.isfinite(values), values, 0.0)
         values = self._signs(values)
         out: list[ClosedSegment] = []
@@ -214,15 +206,16 @@ class OnlineSegmenter:
         steps = np.diff(time)
         if self.t_last_ is not None:
             steps = np.r_[time[0] - self.t_last_, steps]
-        bad = np.flatnonzero(~(steps > 0))
+        bad = np.flatnonzero(~(steps > 0) | (steps > self.max_gap_s))
         if len(bad):
             i = int(bad[0]) + (0 if self.t_last_ is not None else 1)
-            raise StreamError("stream", f"time goes backwards or repeats at {time[i]:.3f} s")
-        gap = np.flatnonzero(steps > self.max_gap_s)
-        if len(gap):
-            i = int(gap[0]) + (0 if self.t_last_ is not None else 1)
-            raise StreamError("stream", f"a gap of {steps[gap[0]]:.2f} s before {time[i]:.3f} s "
-                              f"(more than {self.max_gap_s} s: the filters cannot bridge it)")
+            if steps[bad[0]] > 0:
+                exc = StreamError("stream", f"a gap of {steps[bad[0]]:.2f} s before {time[i]:.3f} s "
+                                  f"(more than {self.max_gap_s} s: the filters cannot bridge it)")
+            else:
+                exc = StreamError("stream", f"time goes backwards or repeats at {time[i]:.3f} s")
+            exc.at = i
+            raise exc
 
     def _signs(self, values: np.ndarray) -> np.ndarray:
         values = values.copy()
@@ -316,7 +309,7 @@ class OnlineSegmenter:
         self._frontier = frontier
         return out
 
-    def _decide(self, tr: _Track, frontier: float, final: bool) -> list[ClosedSegment]:
+    def _decide(self, tr: TrackState, frontier: float, final: bool) -> list[ClosedSegment]:
         if not tr.pending_t:
             return []
         span = tr.pending_t[-1] - tr.pending_t[0]
@@ -351,20 +344,20 @@ class OnlineSegmenter:
         return None if atoms is None else frozenset(atoms)
 
     @staticmethod
-    def _filter_atoms(tr: _Track, atoms: frozenset | None) -> frozenset | None:
+    def _filter_atoms(tr: TrackState, atoms: frozenset | None) -> frozenset | None:
         """The atoms the fluent filter compares: all (one timeline) or the track's arm's."""
         if atoms is None or tr.name is None:
             return atoms
         return arm_atoms(atoms, tr.name)
 
     @staticmethod
-    def _segment_atoms(tr: _Track, atoms: frozenset | None) -> frozenset | None:
+    def _segment_atoms(tr: TrackState, atoms: frozenset | None) -> frozenset | None:
         """A segment's f2 atoms: all, or the track's arm's and those naming no arm (as offline)."""
         if atoms is None or tr.name is None:
             return atoms
         return arm_atoms(atoms, tr.name) | {a for a in atoms if not match_atom(a).arms}
 
-    def _emit(self, tr: _Track, a: float, b: float, atoms: frozenset | None) -> list[ClosedSegment]:
+    def _emit(self, tr: TrackState, a: float, b: float, atoms: frozenset | None) -> list[ClosedSegment]:
         if self.mode_ == "auto":  # the running track test, with hysteresis (early fractions are noisy)
             together = self._both / self._either if self._either else 0.0
             if not self.apart_ and together > 2 * self.track_fraction:

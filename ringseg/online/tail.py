@@ -96,6 +96,7 @@ class McapTail:
         self._schemas: dict[int, str] = {}
         self._file: Path | None = None
         self._pending = b""
+        self._error: StreamError | None = None
 
     @property
     def bytes_read(self) -> int:
@@ -104,6 +105,8 @@ class McapTail:
 
     def poll(self) -> list[RawMessage]:
         """The messages whole since the last poll (none while the file does not exist yet)."""
+        if self._error is not None:
+            raise self._error
         if self.ended:
             return []
         if self._file is None:
@@ -123,7 +126,11 @@ class McapTail:
             data = data[len(MAGIC):]
             self.offset = len(MAGIC)
         out: list[RawMessage] = []
-        used = self._records(memoryview(data), self.offset, out, top=True)
+        try:
+            used = self._records(memoryview(data), self.offset, out, top=True)
+        except StreamError as exc:  # the messages before the damage first, the error at the next poll
+            self._error = exc
+            return out
         self.offset += used
         self._pending = bytes(data[used:])
         return out
