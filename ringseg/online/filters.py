@@ -11,7 +11,7 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import find_peaks, peak_widths, sosfilt, sosfilt_zi
+from scipy.signal import find_peaks, lfilter, peak_widths, sosfilt, sosfilt_zi
 
 from ringseg.core.errors import ParameterError
 from ringseg.identify.signal import lowpass_sos
@@ -41,6 +41,7 @@ class FixedLagLowpass:
         self.cutoff_hz, self.order, self.rate_hz = cutoff_hz, order, rate_hz
         self.sos = lowpass_sos(order, cutoff_hz, round(rate_hz, 6))
         self._zi_unit = sosfilt_zi(self.sos)  # (sections, 2): the steady state for a unit input
+        self._one = len(self.sos) == 1  # one section (order <= 2): run as lfilter, half sosfilt's cost
         self.capacity = int(capacity)
         self.zi_: np.ndarray | None = None
         self._forward: Window | None = None
@@ -53,8 +54,15 @@ class FixedLagLowpass:
         if self.zi_ is None:
             self.zi_ = self._zi_unit[:, :, None] * x[0][None, None, :]
             self._forward = Window(self.capacity, x.shape[1])
-        y, self.zi_ = sosfilt(self.sos, x, axis=0, zi=self.zi_)
+        y, self.zi_ = self._run(x, self.zi_)
         self._forward.append(y)
+
+    def _run(self, x: np.ndarray, zi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The cascade over ``x`` (m, k) along axis 0 from state ``zi`` (sections, 2, k)."""
+        if self._one:
+            y, z = lfilter(self.sos[0, :3], self.sos[0, 3:], x, axis=0, zi=zi[0])
+            return y, z[None]
+        return sosfilt(self.sos, x, axis=0, zi=zi)
 
     @property
     def end_(self) -> int:
@@ -68,7 +76,7 @@ class FixedLagLowpass:
             return np.zeros((0, 0))
         fwd = self._forward.view()[-int(n):]
         rev = fwd[::-1]
-        y, _ = sosfilt(self.sos, rev, axis=0, zi=self._zi_unit[:, :, None] * rev[0][None, None, :])
+        y, _ = self._run(rev, self._zi_unit[:, :, None] * rev[0][None, None, :])
         return y[::-1]
 
 
@@ -144,4 +152,6 @@ def column_peaks(d2: np.ndarray, params, search: np.ndarray, velocity: np.ndarra
         _, _, left, right = peak_widths(x, at, rel_height=params.onset_height)
         slowing = d2[row + edge, cols[which]] * velocity[row + edge, cols[which]] < 0
         placed = np.where(slowing, np.floor(right), np.ceil(left)).astype(int) - which * (n + 1)
-    return [(int(j), placed[which == k] + edge, (row[which == k] + edge).astype(float)) for k, j in enumerate(cols)]
+    cut = np.searchsorted(which, np.arange(len(cols) + 1))  # the peaks are in column order
+    placed, row = placed + edge, (row + edge).astype(float)
+    return [(int(j), placed[cut[k]:cut[k + 1]], row[cut[k]:cut[k + 1]]) for k, j in enumerate(cols)]

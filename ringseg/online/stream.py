@@ -40,15 +40,16 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
+from scipy.ndimage import convolve1d
+from scipy.signal import savgol_coeffs
 
 from ringseg.core.errors import ParameterError
 from ringseg.core.model import arm_columns
-from ringseg.core.rotations import continuous_quaternions
 from ringseg.fluents.registry import match_atom
 from ringseg.identify.features import FeatureParams, segment_features
 from ringseg.identify.peaks import gate_by_speed, union_peaks
 from ringseg.identify.segmentation import SegmentationParams
-from ringseg.identify.signal import QUAT_BLOCKS, second_derivative
+from ringseg.identify.signal import QUAT_BLOCKS
 from ringseg.identify.spacing import heaviest_spaced
 from ringseg.identify.tracks import arm_atoms
 from ringseg.online.filters import FixedLagLowpass, Window, column_peaks
@@ -60,6 +61,7 @@ from ringseg.online.records import (
 )
 
 FluentSource = Callable[[float], "frozenset | None"]
+_QUATS = np.r_[np.arange(16)[QUAT_BLOCKS[0]], np.arange(16)[QUAT_BLOCKS[1]]]  # both arms' qx qy qz qw
 _POSITIONS = np.isin(np.arange(16), [0, 1, 2, 8, 9, 10])  # the tools' x y z columns
 
 
@@ -107,13 +109,17 @@ class OnlineSegmenter:
         self._raw = Window(cap, 17)       # time, 16 values in own units
         self._filt = Window(cap, 16)      # normalised, low-passed, settled (lag_s behind)
         self._hop = max(int(round(hop_s * rate)), 1)
+        # the offline Savitzky-Golay second derivative (ringseg.identify.signal.second_derivative)
+        # at the reference's sample spacing, the stream's as for every window here
+        self._d2_kernel = savgol_coeffs(self.params.savgol_window, self.params.savgol_polyorder, deriv=2,
+                                        delta=round(self.dt, 9), use="conv")
         self._min_ranges = self.params.min_ranges(16)
         self.tracks_: list[TrackState] = []
         self.mode_ = "joint"
         self.t0_: float | None = None
         self.t_last_: float | None = None
-        self._q_prev: list[np.ndarray | None] = [None, None]
-        self._q_sign = [1.0, 1.0]
+        self._q_prev: np.ndarray | None = None  # (2, 4) each arm's last quaternion, signs continuous
+        self._q_sign = np.ones(2)
         self._lo = np.full(16, np.inf)
         self._hi = np.full(16, -np.inf)
         self.active_ = np.zeros(16, dtype=bool)
@@ -205,7 +211,7 @@ class OnlineSegmenter:
     def _check_time(self, time: np.ndarray) -> None:
         steps = np.diff(time)
         if self.t_last_ is not None:
-            steps = np.r_[time[0] - self.t_last_, steps]
+            steps = np.concatenate([[time[0] - self.t_last_], steps])
         bad = np.flatnonzero(~(steps > 0) | (steps > self.max_gap_s))
         if len(bad):
             i = int(bad[0]) + (0 if self.t_last_ is not None else 1)
@@ -218,17 +224,19 @@ class OnlineSegmenter:
             raise exc
 
     def _signs(self, values: np.ndarray) -> np.ndarray:
+        """Both arms' quaternion signs continuous from sample to sample (as
+        :func:`ringseg.core.rotations.continuous_quaternions` over the stream), then each arm's
+        stream sign set by its first sample's agreement with the reference's mean quaternion."""
         values = values.copy()
-        for a, block in enumerate(QUAT_BLOCKS):
-            q = values[:, block]
-            if self._q_prev[a] is None:
-                self._q_sign[a] = -1.0 if float(q[0] @ self.scales.quat_mean[a]) < 0 else 1.0
-                q = continuous_quaternions(q)
-            else:
-                q = continuous_quaternions(np.vstack([self._q_prev[a], q]))[1:]
-            q = q * self._q_sign[a]
-            self._q_prev[a] = q[-1] * self._q_sign[a]
-            values[:, block] = q
+        q = values[:, _QUATS].reshape(len(values), 2, 4)
+        if self._q_prev is None:
+            self._q_sign = np.where(np.einsum("ak,ak->a", q[0], self.scales.quat_mean) < 0, -1.0, 1.0)
+            self._q_prev = q[0]
+        full = np.concatenate([self._q_prev[None], q])
+        flips = np.cumsum(np.einsum("iak,iak->ia", full[1:], full[:-1]) < 0, axis=0) % 2 == 1
+        q = q * np.where(flips, -1.0, 1.0)[:, :, None]
+        self._q_prev = q[-1]
+        values[:, _QUATS] = (q * self._q_sign[None, :, None]).reshape(len(values), 8)
         return values
 
     def _settle(self, rows: np.ndarray) -> None:
@@ -250,7 +258,7 @@ class OnlineSegmenter:
         if len(filt) <= max(3 * (2 * len(self._lp.sos) + 1), self.params.savgol_window) + self._lag * (not final):
             return []
         time = self._raw.view()[start - self._raw.start_:end - self._raw.start_, 0]
-        d2 = second_derivative(time, filt, self.params)
+        d2 = convolve1d(np.ascontiguousarray(filt.T), self._d2_kernel, axis=-1, mode="nearest").T
         half = self.params.savgol_window // 2
         frontier = float(time[-1]) if final else float(time[-1 - self._lag - half]) - self.lookahead_s
         # features whose |d2| reaches its peak height near the frontier: the others have no new peak
@@ -263,7 +271,7 @@ class OnlineSegmenter:
         wanted = (_POSITIONS & speed) | (loud & motion)
         grad = np.zeros_like(filt)
         if wanted.any():
-            grad[:, wanted] = np.gradient(filt[:, wanted], time, axis=0)
+            grad[:, wanted] = np.gradient(filt[:, wanted], self.dt, axis=0)
         speeds = None
         if speed:
             speeds = np.stack([np.linalg.norm(grad[:, 8 * s:8 * s + 3] * self.scales.scale[8 * s:8 * s + 3], axis=1)
