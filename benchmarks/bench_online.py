@@ -133,8 +133,12 @@ def run(dataset: Path, frames: str) -> dict:
                 "exclusive_f1": excl["average"]["f1"],
                 "matching": float(np.mean([m["average"] for m in ms]))}
 
+    # the same-run baseline: the offline identification of the same traces, kinematics only
+    t0 = time.process_time()
+    identify(inp.traces, [None] * len(inp.traces), IdentifyParams.for_inputs(kind=inp.kind, frames="none"), inp.names)
+    offline_cpu = time.process_time() - t0
     d = np.asarray(delays)
-    return {"frames": frames, "delay_median": float(np.median(d)), "delay_p95": float(np.percentile(d, 95)),
+    return {"offline_cpu_ms_per_s": 1000.0 * offline_cpu / stream_s, "frames": frames, "delay_median": float(np.median(d)), "delay_p95": float(np.percentile(d, 95)),
             "f1_at_25_online_vs_offline": f1_from_counts(*on_off),
             "action_agreement": 100.0 * agree / max(matched, 1), "matched": matched,
             "online": vs_truth(online), "offline": vs_truth(offline),
@@ -190,7 +194,8 @@ def main() -> int:
         print(f"frames {frames}: delay median {r['delay_median']:.2f} s, p95 {r['delay_p95']:.2f} s; "
               f"online vs offline F1@25 {r['f1_at_25_online_vs_offline']:.1f} %, action agreement "
               f"{r['action_agreement']:.1f} % of {r['matched']} matched; CPU {r['cpu_ms_per_s']:.2f} ms per s "
-              f"of stream ({r['stream_s']:.0f} s)")
+              f"of stream ({r['stream_s']:.0f} s); same run, offline identification of the same traces "
+              f"(kinematics only): {r['offline_cpu_ms_per_s']:.2f} ms per s")
         for who in ("online", "offline"):
             v = r[who]
             print(f"  {who:8s} vs truth: F1@25 {v['f1_at_25']:.1f}, matching {v['matching']:.1f}, "

@@ -173,3 +173,23 @@ def test_segments_do_not_depend_on_how_the_stream_is_chunked():
         runs.append([(s.start, s.end, s.decided_at) for s in out])
     assert len(runs[0]) >= 3
     assert all(r == runs[0] for r in runs[1:])
+
+
+def test_running_track_test_counts_settled_speeds_as_the_offline_test():
+    from ringseg.identify.tracks import moving_together
+
+    sig = _moves(16.0)
+    v = sig.values.copy()
+    t = sig.time
+    v[:, 8] = 0.1 + 0.04 * np.clip((t - 3.5) / 2.0, 0, 1) - 0.04 * np.clip((t - 10.0) / 3.0, 0, 1)  # arm 2 too
+    sig = Signature(t, v, sig.arms, ())
+    params = SegmentationParams(tracks="auto")
+    seg = OnlineSegmenter(ReferenceScales.of(sig, params), params)
+    seg.set_tracks("auto", params.track_speed_mps, params.track_fraction)
+    for i in range(0, len(t), 25):
+        seg.push(t[i:i + 25], v[i:i + 25])
+    seg.close()
+    offline = moving_together(t, v, params.track_speed_mps, params.cutoff_hz)
+    assert offline > 0.3
+    assert seg._both / seg._either == pytest.approx(offline, abs=0.03)
+    assert seg.apart_

@@ -276,12 +276,13 @@ class OnlineSegmenter:
         if speed:
             speeds = np.stack([np.linalg.norm(grad[:, 8 * s:8 * s + 3] * self.scales.scale[8 * s:8 * s + 3], axis=1)
                                for s in (0, 1)], axis=1)
-            new = max(self._speed_idx, start) - start
+            settled = end if final else end - self._lag  # the speeds a lag old: off the backward pass's edge
+            new = slice(max(self._speed_idx, start) - start, max(settled - start, 0))
             if self.mode_ == "auto":
-                moving = speeds[new:] > self.track_speed_mps
+                moving = speeds[new] > self.track_speed_mps
                 self._either += int((moving[:, 0] | moving[:, 1]).sum())
                 self._both += int((moving[:, 0] & moving[:, 1]).sum())
-            self._speed_idx = end
+            self._speed_idx = max(self._speed_idx, settled)
         velocity = grad if motion else None  # read only at the peaks of the features searched
         # each feature's peaks are searched once and shared by the tracks; a track's strengths sum
         # over its own active features (as offline, where the other arm of a per-arm track is idle)
