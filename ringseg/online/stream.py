@@ -109,6 +109,7 @@ class OnlineSegmenter:
         self._raw = Window(cap, 17)       # time, 16 values in own units
         self._filt = Window(cap, 16)      # normalised, low-passed, settled (lag_s behind)
         self._hop = max(int(round(hop_s * rate)), 1)
+        self._inv_peak = np.where(scales.peak_max > 0, 1.0 / np.where(scales.peak_max > 0, scales.peak_max, 1.0), 0.0)
         # the offline Savitzky-Golay second derivative (ringseg.identify.signal.second_derivative)
         # at the reference's sample spacing, the stream's as for every window here
         self._d2_kernel = savgol_coeffs(self.params.savgol_window, self.params.savgol_polyorder, deriv=2,
@@ -262,9 +263,9 @@ class OnlineSegmenter:
         half = self.params.savgol_window // 2
         frontier = float(time[-1]) if final else float(time[-1 - self._lag - half]) - self.lookahead_s
         # features whose |d2| reaches its peak height near the frontier: the others have no new peak
-        recent = time >= min(self._frontier, frontier) - self.quiet_s
-        height = self.params.alpha * self.scales.peak_max
-        loud = (np.abs(d2[recent]) > height).any(axis=0) if recent.any() else np.zeros(16, dtype=bool)
+        absd2 = np.abs(d2)
+        recent = int(np.searchsorted(time, min(self._frontier, frontier) - self.quiet_s))
+        loud = (absd2[recent:] > self.params.alpha * self.scales.peak_max).any(axis=0)
         # one gradient for the tool speeds (positions) and the placement's velocity (loud features)
         speed = bool(self.params.speed_gate) or self.mode_ == "auto"
         motion = self.params.placement == "motion"
@@ -291,14 +292,15 @@ class OnlineSegmenter:
         if peaks:
             peaks = gate_by_speed(peaks, speeds if self.params.speed_gate else None, self.params.speed_gate,
                                   self.scales.top_speed)
-        inner = np.abs(d2) / np.where(self.scales.peak_max > 0, self.scales.peak_max, np.inf)
+        rows = np.unique(np.concatenate([at for _, _, at in peaks])).astype(int) if peaks else np.zeros(0, int)
+        inner = absd2[rows] * self._inv_peak  # |d2| / max|d2| at the peaks (the strengths' terms)
         out: list[ClosedSegment] = []
         for tr in self.tracks_:
             on = self.active_ & tr.columns & (self.scales.peak_max > 0)
             mine = [(j, placed, at) for j, placed, at in peaks if on[j]]
             if mine:
                 total = inner[:, on].sum(axis=1)
-                idx, strength = union_peaks([(j, placed, total[at.astype(int)]) for j, placed, at in mine])
+                idx, strength = union_peaks([(j, placed, total[np.searchsorted(rows, at)]) for j, placed, at in mine])
             else:
                 idx, strength = np.zeros(0, dtype=int), np.zeros(0)
             ct = time[idx] if len(idx) else np.zeros(0)
