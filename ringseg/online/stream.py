@@ -131,7 +131,7 @@ class OnlineSegmenter:
         self._both = 0
         self.closed_ = False
         self.quiet_s = 2.0  # how far before the frontier a peak of a new candidate may lie (s)
-        self.late_s = 0.5   # how late a candidate's peak may be confirmed after the frontier passed it (s)
+        self.late_s = self.params.min_spacing_s  # how late a candidate may be confirmed behind the frontier (s)
         self.apart_ = False
 
     # -- configuration ------------------------------------------------------------------------
