@@ -17,22 +17,19 @@ a segment is returned once its end changepoint is decided. Each offline step and
   ``lookahead_s`` behind the newest d2 sample (the peak placement's look-ahead: a motion's end is
   placed after its |d2| peak, where |d2| has fallen to 10 % of its prominence);
 - **spacing**: the offline optimal rule (:func:`ringseg.identify.spacing.heaviest_spaced`) over the
-  candidates taken and not decided yet, decided once no candidate arrived for ``horizon_s`` after
-  the last one (with ``horizon_s`` = ``min_spacing_s`` it is exact: clusters of candidates farther
-  apart than the spacing are independent), or once they span ``max_cluster_s``; a later candidate
-  within ``min_spacing_s`` of a decided changepoint is dropped;
+  pending candidates, decided ``horizon_s`` after the last one (exact with ``min_spacing_s``) or
+  once they span ``max_cluster_s``; one within ``min_spacing_s`` of a decided changepoint is dropped;
 - **fluent filter**: as offline, on the changepoints decided so far (the source is asked at a
   changepoint when it is decided, and at the stream's start);
 - **tracks**: one timeline, or one per arm (``tracks``); ``"auto"`` runs both and emits, at each
   decision, the per-arm tracks' segments when both tools have moved together for more than
-  ``track_fraction`` of the time either moved *so far*, else the joint timeline's.
+  ``track_fraction`` of the time either moved so far (speeds counted once a lag old).
 
 Decision delay after a changepoint c (s): ``lag_s + savgol_window // 2 / rate + lookahead_s +
-horizon_s`` (+ up to ``hop_s``): 0.4 + 0.1 + 0.3 + 0.3 = 1.1 s (+ 0.25) by default. The cost of the
-short horizon: the offline optimal spacing needs ``horizon_s`` = ``min_spacing_s`` (1 s) to be exact,
-which makes the delay 1.8 s; the README's Online section measures both. Memory: ``memory_s`` of
-samples (a segment longer than that is described by its last ``memory_s``), the search window, a
-handful of pending candidates, and O(1) counters.
+horizon_s`` (+ up to ``hop_s``): 0.4 + 0.1 + 0.3 + 0.3 = 1.1 s (+ 0.25) by default; an exact spacing
+(``horizon_s`` = ``min_spacing_s``) costs 0.7 s more (docs/online.md measures both). Memory:
+``memory_s`` of samples (a longer segment is described by its last ``memory_s``), the search
+window, a few pending candidates, O(1) counters.
 """
 
 from __future__ import annotations
