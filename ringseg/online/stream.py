@@ -19,8 +19,7 @@ a segment is returned once its end changepoint is decided. Each offline step and
 - **spacing**: the offline optimal rule (:func:`ringseg.identify.spacing.heaviest_spaced`) over the
   pending candidates, decided ``horizon_s`` after the last one (exact with ``min_spacing_s``) or
   once they span ``max_cluster_s``; one within ``min_spacing_s`` of a decided changepoint is dropped;
-- **fluent filter**: as offline, on the changepoints decided so far (the source is asked at a
-  changepoint when it is decided, and at the stream's start);
+- **fluent filter**: as offline, on the changepoints decided so far (asked when decided);
 - **tracks**: one timeline, or one per arm (``tracks``); ``"auto"`` runs both and emits, at each
   decision, the per-arm tracks' segments when both tools have moved together for more than
   ``track_fraction`` of the time either moved so far (speeds counted once a lag old).
