@@ -98,7 +98,7 @@ def run(args: argparse.Namespace) -> int:
     if args.live:
         from ringseg.cli.live_watch import LiveWatch
 
-        live = LiveWatch(args.source, None if followed else trace)
+        live = LiveWatch(args.source)
     out = JsonLines(args.out)
     oi.start(fluents_at)
     if followed:
@@ -106,12 +106,14 @@ def run(args: argparse.Namespace) -> int:
         lag = seg.lag_s + oi.params.segmentation.savgol_window // 2 * seg.dt + seg.lookahead_s + seg.horizon_s + seg.hop_s
         print(f"watch: following {args.source} (a segment is written {lag:.2f} s of stream after its end, more while "
               "candidate changepoints follow each other, plus one poll)", file=sys.stderr, flush=True)
-    status = _stream(oi, chunks, out, args.source, live)
+    try:
+        status = _stream(oi, chunks, out, args.source, live)
+    finally:
+        if live is not None:
+            live.finish()
     if followed and status == 0 and stopped and stopped[-1] == "idle":
         print(f"watch: {args.source}: nothing new for {args.idle:g} s; stream closed", file=sys.stderr)
     print(f"watch: {out.lines} segments", file=sys.stderr)
-    if live is not None:
-        live.finish()
     return status
 
 
