@@ -3,6 +3,7 @@ headless Chromium sees them change during playback."""
 
 from __future__ import annotations
 
+import itertools
 import json
 import os
 import re
@@ -47,12 +48,14 @@ def test_live_labels_change_in_the_page_during_playback(tmp_path):
         assert m, line
         url, server = m.group(1), int(m.group(2))
         seen: list[dict] = []
+        from selenium.common.exceptions import JavascriptException
+
         with browser.chromium() as driver:
             driver.get(url)
             while proc.poll() is None:
                 try:
                     state = driver.execute_script(STATE)
-                except Exception:  # the page's scripts not loaded yet
+                except JavascriptException:  # the page's scripts not loaded yet
                     state = None
                 if state and (not seen or state != seen[-1]):
                     seen.append(state)
@@ -69,7 +72,7 @@ def test_live_labels_change_in_the_page_during_playback(tmp_path):
         assert all(len(x) == 1 for x in shown)  # one label an arm at a time
         decided = [r["action"] for r in rows if arm in r["arms"]]
         assert {x[0] for x in shown} <= set(decided)
-    changes = sum(1 for a, b in zip(seen, seen[1:]) for arm in ("PSM1", "PSM2") if a[arm] and b[arm] and a[arm] != b[arm])
+    changes = sum(1 for a, b in itertools.pairwise(seen) for arm in ("PSM1", "PSM2") if a[arm] and b[arm] and a[arm] != b[arm])
     assert changes >= 1  # a label replaced by the next one while the recording plays
     with pytest.raises(ProcessLookupError):  # meshcat's server ended with the stream
         os.kill(server, 0)
