@@ -12,6 +12,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -95,9 +96,9 @@ def test_watch_follows_a_recording_written_by_another_process(reference, tmp_pat
     assert sum(at < wall_end - 1.0 for at in appeared) >= 3  # while the writer writes
     # the same segments as the finished recording played back
     played = tmp_path / "played.jsonl"
-    assert subprocess.run([sys.executable, "-m", "ringseg", "watch", str(src), "--reference", str(reference),
-                           "--rate", "0", "--out", str(played)], cwd=ROOT, env=ENV, capture_output=True,
-                          check=False).returncode == 0
+    from ringseg.cli import main
+
+    assert main(["watch", str(src), "--reference", str(reference), "--rate", "0", "--out", str(played)]) == 0
     assert played.read_text() == out.read_text()
 
 
@@ -126,10 +127,12 @@ def test_watch_stops_when_the_source_is_idle_and_on_ctrl_c(reference, tmp_path):
     # without --idle it waits for more; Ctrl-C closes the stream and keeps every line whole
     out2 = tmp_path / "int.jsonl"
     w = _watch(str(part), "--reference", str(reference), "--out", str(out2))
-    t0 = time.monotonic()
-    while (not out2.exists() or out2.read_text().count("\n") < len(rows) - 1) and time.monotonic() - t0 < 30:
+    t0, lines, since = time.monotonic(), -1, time.monotonic()
+    while time.monotonic() - t0 < 30 and (lines < 1 or time.monotonic() - since < 1.0):  # until it waits for more
+        n = out2.read_text().count("\n") if out2.exists() else 0
+        if n != lines:
+            lines, since = n, time.monotonic()
         time.sleep(0.05)
-    time.sleep(0.3)
     assert w.poll() is None  # still following
     w.send_signal(signal.SIGINT)
     _, err = w.communicate(timeout=30)
@@ -169,14 +172,17 @@ def _trace_file(tmp_path: Path, name: str, gap=None) -> Path:
     return write_recording(trace, tmp_path / name)
 
 
-def _follow(src: Path, reference: Path, out: Path) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "ringseg", "watch", str(src), "--follow", "--reference",
-                           str(reference), "--out", str(out)], cwd=ROOT, env=ENV, capture_output=True, text=True,
-                          timeout=60, check=False)
+def _follow(src: Path, reference: Path, out: Path, capsys) -> SimpleNamespace:
+    """``watch SRC --follow`` in this process: its exit status and standard error."""
+    from ringseg.cli import main
+
+    capsys.readouterr()
+    code = main(["watch", str(src), "--follow", "--reference", str(reference), "--out", str(out)])
+    return SimpleNamespace(returncode=code, stderr=capsys.readouterr().err)
 
 
-def test_bad_messages_mid_stream_are_named_with_their_time_and_the_stream_goes_on(reference, tmp_path):
-    clean = _follow(_trace_file(tmp_path, "clean.mcap"), reference, tmp_path / "clean.jsonl")
+def test_bad_messages_mid_stream_are_named_with_their_time_and_the_stream_goes_on(reference, tmp_path, capsys):
+    clean = _follow(_trace_file(tmp_path, "clean.mcap"), reference, tmp_path / "clean.jsonl", capsys)
     assert clean.returncode == 0 and "warning" not in clean.stderr
     src = _trace_file(tmp_path, "bad.mcap")
     t_bad = _replace_message(src, "/PSM1/jaw/measured_js", 500, lambda raw: raw[:4] + b"\xff" * (len(raw) - 4))
@@ -186,7 +192,7 @@ def test_bad_messages_mid_stream_are_named_with_their_time_and_the_stream_goes_o
         return raw[:4] + (sec - 1).to_bytes(4, "little") + raw[8:]
 
     t_back = _replace_message(src, "/PSM1/measured_js", 800, back)
-    run = _follow(src, reference, tmp_path / "bad.jsonl")
+    run = _follow(src, reference, tmp_path / "bad.jsonl", capsys)
     assert run.returncode == 0, run.stderr
     lines = [x for x in run.stderr.splitlines() if x.startswith("warning")]
     assert len(lines) == 2 and "Traceback" not in run.stderr
@@ -200,8 +206,8 @@ def test_bad_messages_mid_stream_are_named_with_their_time_and_the_stream_goes_o
     assert abs(len(ours) - len(theirs)) <= 1 and ours[-1]["end"] == theirs[-1]["end"]  # and it went on
 
 
-def test_a_gap_or_a_damaged_record_stops_the_stream_with_exit_2_keeping_what_was_decided(reference, tmp_path):
-    run = _follow(_trace_file(tmp_path, "gap.mcap", gap=(6.0, 8.5)), reference, tmp_path / "gap.jsonl")
+def test_a_gap_or_a_damaged_record_stops_the_stream_with_exit_2_keeping_what_was_decided(reference, tmp_path, capsys):
+    run = _follow(_trace_file(tmp_path, "gap.mcap", gap=(6.0, 8.5)), reference, tmp_path / "gap.jsonl", capsys)
     assert run.returncode == 2
     errors = [x for x in run.stderr.splitlines() if x.startswith("error")]
     assert len(errors) == 1 and "a gap of 2.5" in errors[0] and "before 8.500 s" in errors[0]
@@ -218,7 +224,7 @@ def test_a_gap_or_a_damaged_record_stops_the_stream_with_exit_2_keeping_what_was
             at += 9 + n
     data[at] = 0x42
     src.write_bytes(bytes(data))
-    run = _follow(src, reference, tmp_path / "damaged.jsonl")
+    run = _follow(src, reference, tmp_path / "damaged.jsonl", capsys)
     assert run.returncode == 2 and "is not one (kind 0x42" in run.stderr and "Traceback" not in run.stderr
     assert _rows(tmp_path / "damaged.jsonl")  # the segments of the first chunk
 
