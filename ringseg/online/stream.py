@@ -17,62 +17,48 @@ a segment is returned once its end changepoint is decided. Each offline step and
   ``lookahead_s`` behind the newest d2 sample (the peak placement's look-ahead: a motion's end is
   placed after its |d2| peak, where |d2| has fallen to 10 % of its prominence);
 - **spacing**: the offline optimal rule (:func:`ringseg.identify.spacing.heaviest_spaced`) over the
-  candidates taken and not decided yet, decided once no candidate arrived for ``horizon_s`` after
-  the last one (with ``horizon_s`` = ``min_spacing_s`` it is exact: clusters of candidates farther
-  apart than the spacing are independent), or once they span ``max_cluster_s``; a later candidate
-  within ``min_spacing_s`` of a decided changepoint is dropped;
-- **fluent filter**: as offline, on the changepoints decided so far (the source is asked at a
-  changepoint when it is decided, and at the stream's start);
+  pending candidates, decided ``horizon_s`` after the last one (exact with ``min_spacing_s``) or
+  once they span ``max_cluster_s``; one within ``min_spacing_s`` of a decided changepoint is dropped;
+- **fluent filter**: as offline, on the changepoints decided so far (asked when decided);
 - **tracks**: one timeline, or one per arm (``tracks``); ``"auto"`` runs both and emits, at each
   decision, the per-arm tracks' segments when both tools have moved together for more than
-  ``track_fraction`` of the time either moved *so far*, else the joint timeline's.
+  ``track_fraction`` of the time either moved so far (speeds counted once a lag old).
 
 Decision delay after a changepoint c (s): ``lag_s + savgol_window // 2 / rate + lookahead_s +
-horizon_s`` (+ up to ``hop_s``): 0.4 + 0.1 + 0.3 + 0.3 = 1.1 s (+ 0.25) by default. The cost of the
-short horizon: the offline optimal spacing needs ``horizon_s`` = ``min_spacing_s`` (1 s) to be exact,
-which makes the delay 1.8 s; the README's Online section measures both. Memory: ``memory_s`` of
-samples (a segment longer than that is described by its last ``memory_s``), the search window, a
-handful of pending candidates, and O(1) counters.
+horizon_s`` (+ up to ``hop_s``): 0.4 + 0.1 + 0.3 + 0.3 = 1.1 s (+ 0.25) by default; an exact spacing
+(``horizon_s`` = ``min_spacing_s``) costs 0.7 s more (docs/online.md measures both). Memory:
+``memory_s`` of samples (a longer segment is described by its last ``memory_s``), the search
+window, a few pending candidates, O(1) counters.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.ndimage import convolve1d
+from scipy.signal import savgol_coeffs
 
 from ringseg.core.errors import ParameterError
 from ringseg.core.model import arm_columns
-from ringseg.core.rotations import continuous_quaternions
 from ringseg.fluents.registry import match_atom
 from ringseg.identify.features import FeatureParams, segment_features
-from ringseg.identify.peaks import feature_peaks, gate_by_speed, union_peaks
+from ringseg.identify.peaks import gate_by_speed, union_peaks
 from ringseg.identify.segmentation import SegmentationParams
-from ringseg.identify.signal import QUAT_BLOCKS, second_derivative
+from ringseg.identify.signal import QUAT_BLOCKS
 from ringseg.identify.spacing import heaviest_spaced
 from ringseg.identify.tracks import arm_atoms
-from ringseg.online.filters import FixedLagLowpass, Window
-from ringseg.online.records import ClosedSegment, ReferenceScales, StreamError
+from ringseg.online.filters import FixedLagLowpass, Window, column_peaks
+from ringseg.online.records import (
+    ClosedSegment,
+    ReferenceScales,
+    StreamError,
+    TrackState,
+)
 
 FluentSource = Callable[[float], "frozenset | None"]
-
-
-@dataclass
-class _Track:
-    """One timeline's decision state (candidates pending, the last changepoint, fluents)."""
-
-    slot: int | None
-    name: str | None
-    columns: np.ndarray                     # (16,) Booleans: the features this track reads
-    pending_t: list = field(default_factory=list)
-    pending_w: list = field(default_factory=list)
-    last_cp: float = -np.inf                # the last decided (spaced) changepoint
-    seg_start: float = 0.0                  # the open segment's start
-    seg_fluents: frozenset | None = None    # its f2 atoms
-    previous: frozenset | None = None       # the fluent filter's previous set
-    decided_to: float = -np.inf            # candidates up to here are decided
-    taken: dict = field(default_factory=dict)  # candidate times taken lately (ordered)
+_QUATS = np.r_[np.arange(16)[QUAT_BLOCKS[0]], np.arange(16)[QUAT_BLOCKS[1]]]  # both arms' qx qy qz qw
+_POSITIONS = np.isin(np.arange(16), [0, 1, 2, 8, 9, 10])  # the tools' x y z columns
 
 
 class OnlineSegmenter:
@@ -119,13 +105,18 @@ class OnlineSegmenter:
         self._raw = Window(cap, 17)       # time, 16 values in own units
         self._filt = Window(cap, 16)      # normalised, low-passed, settled (lag_s behind)
         self._hop = max(int(round(hop_s * rate)), 1)
+        self._inv_peak = np.where(scales.peak_max > 0, 1.0 / np.where(scales.peak_max > 0, scales.peak_max, 1.0), 0.0)
+        # the offline Savitzky-Golay second derivative (ringseg.identify.signal.second_derivative)
+        # at the reference's sample spacing, the stream's as for every window here
+        self._d2_kernel = savgol_coeffs(self.params.savgol_window, self.params.savgol_polyorder, deriv=2,
+                                        delta=round(self.dt, 9), use="conv")
         self._min_ranges = self.params.min_ranges(16)
-        self.tracks_: list[_Track] = []
+        self.tracks_: list[TrackState] = []
         self.mode_ = "joint"
         self.t0_: float | None = None
         self.t_last_: float | None = None
-        self._q_prev: list[np.ndarray | None] = [None, None]
-        self._q_sign = [1.0, 1.0]
+        self._q_prev: np.ndarray | None = None  # (2, 4) each arm's last quaternion, signs continuous
+        self._q_sign = np.ones(2)
         self._lo = np.full(16, np.inf)
         self._hi = np.full(16, -np.inf)
         self.active_ = np.zeros(16, dtype=bool)
@@ -136,7 +127,7 @@ class OnlineSegmenter:
         self._both = 0
         self.closed_ = False
         self.quiet_s = 2.0  # how far before the frontier a peak of a new candidate may lie (s)
-        self.late_s = 0.5   # how late a candidate's peak may be confirmed after the frontier passed it (s)
+        self.late_s = self.params.min_spacing_s  # how late a candidate may be confirmed behind the frontier (s)
         self.apart_ = False
 
     # -- configuration ------------------------------------------------------------------------
@@ -150,12 +141,12 @@ class OnlineSegmenter:
         self.tracks_ = []
         everything = np.ones(16, dtype=bool)
         if tracks in ("joint", "auto"):
-            self.tracks_.append(_Track(None, None, everything))
+            self.tracks_.append(TrackState(None, None, everything))
         if tracks in ("apart", "auto"):
             for slot in (0, 1):
                 cols = np.zeros(16, dtype=bool)
                 cols[arm_columns(slot)] = True
-                self.tracks_.append(_Track(slot, self.arms[slot], cols))
+                self.tracks_.append(TrackState(slot, self.arms[slot], cols))
 
     # -- the stream ---------------------------------------------------------------------------
 
@@ -172,7 +163,12 @@ class OnlineSegmenter:
             return []
         if values.shape[1] != 16:
             raise ParameterError("values", f"expected (m, 16) signature rows, got {values.shape}")
-        self._check_time(time)
+        try:
+            self._check_time(time)
+        except StreamError as exc:  # the samples before the refused one are taken
+            if exc.at:
+                exc.decided = self.push(time[:exc.at], values[:exc.at])
+            raise
         values = np.where(np.isfinite(values), values, 0.0)
         values = self._signs(values)
         out: list[ClosedSegment] = []
@@ -181,11 +177,17 @@ class OnlineSegmenter:
             for tr in self.tracks_:
                 tr.seg_start = self.t0_
                 tr.seg_fluents = self._segment_atoms(tr, self._read_fluents(self.t0_))
-        self.t_last_ = float(time[-1])
-        self._raw.append(np.column_stack([time, values]))
-        self._lp.push(values / self.scales.scale)
-        if self._lp.end_ - self._last_process >= self._hop:
-            out.extend(self._process(final=False))
+        rows = np.column_stack([time, values])
+        i = 0
+        while i < len(rows):  # processed every hop samples exactly, however the samples are chunked
+            take = min(len(rows) - i, self._hop - (self._lp.end_ - self._last_process))
+            piece = rows[i:i + take]
+            i += take
+            self.t_last_ = float(piece[-1, 0])
+            self._raw.append(piece)
+            self._lp.push(piece[:, 1:] / self.scales.scale)
+            if self._lp.end_ - self._last_process >= self._hop:
+                out.extend(self._process(final=False))
         return out
 
     def close(self) -> list[ClosedSegment]:
@@ -206,29 +208,32 @@ class OnlineSegmenter:
     def _check_time(self, time: np.ndarray) -> None:
         steps = np.diff(time)
         if self.t_last_ is not None:
-            steps = np.r_[time[0] - self.t_last_, steps]
-        bad = np.flatnonzero(~(steps > 0))
+            steps = np.concatenate([[time[0] - self.t_last_], steps])
+        bad = np.flatnonzero(~(steps > 0) | (steps > self.max_gap_s))
         if len(bad):
             i = int(bad[0]) + (0 if self.t_last_ is not None else 1)
-            raise StreamError("stream", f"time goes backwards or repeats at {time[i]:.3f} s")
-        gap = np.flatnonzero(steps > self.max_gap_s)
-        if len(gap):
-            i = int(gap[0]) + (0 if self.t_last_ is not None else 1)
-            raise StreamError("stream", f"a gap of {steps[gap[0]]:.2f} s before {time[i]:.3f} s "
-                              f"(more than {self.max_gap_s} s: the filters cannot bridge it)")
+            if steps[bad[0]] > 0:
+                exc = StreamError("stream", f"a gap of {steps[bad[0]]:.2f} s before {time[i]:.3f} s "
+                                  f"(more than {self.max_gap_s} s: the filters cannot bridge it)")
+            else:
+                exc = StreamError("stream", f"time goes backwards or repeats at {time[i]:.3f} s")
+            exc.at = i
+            raise exc
 
     def _signs(self, values: np.ndarray) -> np.ndarray:
+        """Both arms' quaternion signs continuous from sample to sample (as
+        :func:`ringseg.core.rotations.continuous_quaternions` over the stream), then each arm's
+        stream sign set by its first sample's agreement with the reference's mean quaternion."""
         values = values.copy()
-        for a, block in enumerate(QUAT_BLOCKS):
-            q = values[:, block]
-            if self._q_prev[a] is None:
-                self._q_sign[a] = -1.0 if float(q[0] @ self.scales.quat_mean[a]) < 0 else 1.0
-                q = continuous_quaternions(q)
-            else:
-                q = continuous_quaternions(np.vstack([self._q_prev[a], q]))[1:]
-            q = q * self._q_sign[a]
-            self._q_prev[a] = q[-1] * self._q_sign[a]
-            values[:, block] = q
+        q = values[:, _QUATS].reshape(len(values), 2, 4)
+        if self._q_prev is None:
+            self._q_sign = np.where(np.einsum("ak,ak->a", q[0], self.scales.quat_mean) < 0, -1.0, 1.0)
+            self._q_prev = q[0]
+        full = np.concatenate([self._q_prev[None], q])
+        flips = np.cumsum(np.einsum("iak,iak->ia", full[1:], full[:-1]) < 0, axis=0) % 2 == 1
+        q = q * np.where(flips, -1.0, 1.0)[:, :, None]
+        self._q_prev = q[-1]
+        values[:, _QUATS] = (q * self._q_sign[None, :, None]).reshape(len(values), 8)
         return values
 
     def _settle(self, rows: np.ndarray) -> None:
@@ -250,39 +255,48 @@ class OnlineSegmenter:
         if len(filt) <= max(3 * (2 * len(self._lp.sos) + 1), self.params.savgol_window) + self._lag * (not final):
             return []
         time = self._raw.view()[start - self._raw.start_:end - self._raw.start_, 0]
-        d2 = second_derivative(time, filt, self.params)
-        speeds = None
-        if self.params.speed_gate or self.mode_ == "auto":
-            speeds = np.stack([np.linalg.norm(np.gradient(filt[:, arm_columns(s)][:, :3] * self.scales.scale[arm_columns(s)][:3],
-                                                          time, axis=0), axis=1) for s in (0, 1)], axis=1)
-            new = max(self._speed_idx, start) - start
-            moving = speeds[new:] > self.track_speed_mps if self.mode_ == "auto" else None
-            if moving is not None:
-                self._either += int((moving[:, 0] | moving[:, 1]).sum())
-                self._both += int((moving[:, 0] & moving[:, 1]).sum())
-            self._speed_idx = end
+        d2 = convolve1d(np.ascontiguousarray(filt.T), self._d2_kernel, axis=-1, mode="nearest").T
         half = self.params.savgol_window // 2
         frontier = float(time[-1]) if final else float(time[-1 - self._lag - half]) - self.lookahead_s
         # features whose |d2| reaches its peak height near the frontier: the others have no new peak
-        recent = time >= min(self._frontier, frontier) - self.quiet_s
-        height = self.params.alpha * self.scales.peak_max
-        loud = (np.abs(d2[recent]) > height).any(axis=0) if recent.any() else np.zeros(16, dtype=bool)
-        velocity = None
-        if self.params.placement == "motion":  # read only at the peaks of the features searched
-            velocity = np.zeros_like(filt)
-            if loud.any():
-                velocity[:, loud] = np.gradient(filt[:, loud], time, axis=0)
+        absd2 = np.abs(d2)
+        recent = int(np.searchsorted(time, min(self._frontier, frontier) - self.quiet_s))
+        loud = (absd2[recent:] > self.params.alpha * self.scales.peak_max).any(axis=0)
+        # one gradient for the tool speeds (positions) and the placement's velocity (loud features)
+        speed = bool(self.params.speed_gate) or self.mode_ == "auto"
+        motion = self.params.placement == "motion"
+        wanted = (_POSITIONS & speed) | (loud & motion)
+        grad = np.zeros_like(filt)
+        if wanted.any():
+            grad[:, wanted] = np.gradient(filt[:, wanted], self.dt, axis=0)
+        speeds = None
+        if speed:
+            speeds = np.stack([np.linalg.norm(grad[:, 8 * s:8 * s + 3] * self.scales.scale[8 * s:8 * s + 3], axis=1)
+                               for s in (0, 1)], axis=1)
+            settled = end if final else end - self._lag  # the speeds a lag old: off the backward pass's edge
+            new = slice(max(self._speed_idx, start) - start, max(settled - start, 0))
+            if self.mode_ == "auto":
+                moving = speeds[new] > self.track_speed_mps
+                self._either += int((moving[:, 0] | moving[:, 1]).sum())
+                self._both += int((moving[:, 0] & moving[:, 1]).sum())
+            self._speed_idx = max(self._speed_idx, settled)
+        velocity = grad if motion else None  # read only at the peaks of the features searched
+        # each feature's peaks are searched once and shared by the tracks; a track's strengths sum
+        # over its own active features (as offline, where the other arm of a per-arm track is idle)
+        searched = self.active_ & loud
+        peaks = column_peaks(d2, self.params, searched, velocity, self.scales.peak_max) if searched.any() else []
+        if peaks:
+            peaks = gate_by_speed(peaks, speeds if self.params.speed_gate else None, self.params.speed_gate,
+                                  self.scales.top_speed)
+        rows = np.unique(np.concatenate([at for _, _, at in peaks])).astype(int) if peaks else np.zeros(0, int)
+        inner = absd2[rows] * self._inv_peak  # |d2| / max|d2| at the peaks (the strengths' terms)
         out: list[ClosedSegment] = []
         for tr in self.tracks_:
-            active = self.active_ & tr.columns
-            sp = speeds
-            if sp is not None and tr.slot is not None:
-                sp = np.where(np.arange(2) == tr.slot, sp, 0.0)
-            if (active & loud).any():
-                found = gate_by_speed(feature_peaks(d2, self.params, active, velocity, self.scales.peak_max, loud),
-                                      sp if self.params.speed_gate else None, self.params.speed_gate,
-                                      self.scales.top_speed)
-                idx, strength = union_peaks(found)
+            on = self.active_ & tr.columns & (self.scales.peak_max > 0)
+            mine = [(j, placed, at) for j, placed, at in peaks if on[j]]
+            if mine:
+                total = inner[:, on].sum(axis=1)
+                idx, strength = union_peaks([(j, placed, total[np.searchsorted(rows, at)]) for j, placed, at in mine])
             else:
                 idx, strength = np.zeros(0, dtype=int), np.zeros(0)
             ct = time[idx] if len(idx) else np.zeros(0)
@@ -302,7 +316,7 @@ class OnlineSegmenter:
         self._frontier = frontier
         return out
 
-    def _decide(self, tr: _Track, frontier: float, final: bool) -> list[ClosedSegment]:
+    def _decide(self, tr: TrackState, frontier: float, final: bool) -> list[ClosedSegment]:
         if not tr.pending_t:
             return []
         span = tr.pending_t[-1] - tr.pending_t[0]
@@ -337,20 +351,20 @@ class OnlineSegmenter:
         return None if atoms is None else frozenset(atoms)
 
     @staticmethod
-    def _filter_atoms(tr: _Track, atoms: frozenset | None) -> frozenset | None:
+    def _filter_atoms(tr: TrackState, atoms: frozenset | None) -> frozenset | None:
         """The atoms the fluent filter compares: all (one timeline) or the track's arm's."""
         if atoms is None or tr.name is None:
             return atoms
         return arm_atoms(atoms, tr.name)
 
     @staticmethod
-    def _segment_atoms(tr: _Track, atoms: frozenset | None) -> frozenset | None:
+    def _segment_atoms(tr: TrackState, atoms: frozenset | None) -> frozenset | None:
         """A segment's f2 atoms: all, or the track's arm's and those naming no arm (as offline)."""
         if atoms is None or tr.name is None:
             return atoms
         return arm_atoms(atoms, tr.name) | {a for a in atoms if not match_atom(a).arms}
 
-    def _emit(self, tr: _Track, a: float, b: float, atoms: frozenset | None) -> list[ClosedSegment]:
+    def _emit(self, tr: TrackState, a: float, b: float, atoms: frozenset | None) -> list[ClosedSegment]:
         if self.mode_ == "auto":  # the running track test, with hysteresis (early fractions are noisy)
             together = self._both / self._either if self._either else 0.0
             if not self.apart_ and together > 2 * self.track_fraction:
