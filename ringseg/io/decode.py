@@ -1,8 +1,10 @@
 """Decoding one kinematic topic during the reading pass, block by block.
 
 Blocks of raw messages go through the vectorised :mod:`ringseg.io.codec` fast path; a block that
-breaks the topic's layout is deserialised message by message with ``rosbags`` instead. Memory stays
-at the decoded numbers plus one block of raw bytes.
+breaks the topic's layout is deserialised message by message with ``rosbags`` instead. The numbers
+go straight into arrays allocated once at the topic's message count (from the recording's index;
+grown by half when a recording holds more), so memory stays at the decoded numbers plus one block
+of raw bytes.
 """
 
 from __future__ import annotations
@@ -40,9 +42,11 @@ class TopicDecoder:
 
     After :meth:`finish`: ``stamps`` (n,) int64 header stamps in ns, ``values`` (n, k) float64
     (JointState positions, or x y z qx qy qz qw), ``names`` the JointState names of the first message.
+    ``expected`` is the number of messages the recording's index announces (the arrays' first size).
     """
 
-    def __init__(self, topic: str, msgtype: str, typestore: Any, deserialize: Callable[[bytes], Any], ros1: bool):
+    def __init__(self, topic: str, msgtype: str, typestore: Any, deserialize: Callable[[bytes], Any], ros1: bool,
+                 expected: int = 0):
         self.topic, self.msgtype = topic, msgtype
         self._typestore, self._ros1 = typestore, ros1
         self._deserialize = checked_deserializer(topic, msgtype, deserialize)
@@ -50,11 +54,11 @@ class TopicDecoder:
         self._lens: list[int] = []
         self._layout = None
         self._first: Any = None
-        self._stamps: list[np.ndarray] = []
-        self._values: list[np.ndarray] = []
         self.names: tuple[str, ...] = ()
         self.width = 7
         self.fast_messages = 0
+        self.count = 0
+        self._expected = max(int(expected), 0)
         self.stamps = np.zeros(0, np.int64)
         self.values = np.zeros((0, 7))
 
@@ -85,6 +89,21 @@ class TopicDecoder:
             if self.names and len(self.names) != self.width:
                 raise TopicError(self.topic, f"{len(self.names)} joint names but {self.width} positions")
         self._layout = layout_for(self._typestore, msg, self.msgtype, self._ros1)
+        self.stamps = np.empty(self._expected, np.int64)
+        self.values = np.empty((self._expected, self.width))
+
+    def _room(self, m: int) -> tuple[np.ndarray, np.ndarray]:
+        """Views of the arrays' next ``m`` rows (the arrays grown by half when full)."""
+        a, b = self.count, self.count + m
+        if b > len(self.stamps):
+            cap = max(b, len(self.stamps) + len(self.stamps) // 2 + BLOCK)
+            for name in ("stamps", "values"):
+                old = getattr(self, name)
+                new = np.empty((cap,) + old.shape[1:], old.dtype)
+                new[:a] = old[:a]
+                setattr(self, name, new)
+        self.count = b
+        return self.stamps[a:b], self.values[a:b]
 
     def _flush(self) -> None:
         m = len(self._lens)
@@ -95,8 +114,9 @@ class TopicDecoder:
         if lay is not None and len(self._buf) == m * lay.size and min(self._lens) == lay.size:
             decoded = lay.decode(np.frombuffer(self._buf, np.uint8).reshape(m, lay.size))
         if decoded is not None:
-            self._stamps.append(stamp_ns(decoded["sec"], decoded["nsec"]))
-            self._values.append(decoded["position" if self.msgtype == JOINT_STATE else "pose"].astype(float, copy=False))
+            stamps, values = self._room(m)
+            stamps[:] = stamp_ns(decoded["sec"], decoded["nsec"])
+            values[:] = decoded["position" if self.msgtype == JOINT_STATE else "pose"]
             self.fast_messages += m
         else:
             self._slow_block()
@@ -105,8 +125,7 @@ class TopicDecoder:
 
     def _slow_block(self) -> None:
         ends = np.cumsum(self._lens)
-        stamps = np.empty(len(self._lens), np.int64)
-        values = np.empty((len(self._lens), self.width))
+        stamps, values = self._room(len(self._lens))
         view = memoryview(self._buf)
         for j, (end, n) in enumerate(zip(ends, self._lens)):
             msg = self._deserialize(bytes(view[end - n:end]))
@@ -118,15 +137,14 @@ class TopicDecoder:
                 values[j] = msg.position
             else:
                 values[j] = pose_values(msg, self.msgtype)
-        self._stamps.append(stamps)
-        self._values.append(values)
 
     def finish(self) -> TopicDecoder:
+        """Decode the last block; the arrays cut to the messages read (a copy only when the index
+        announced more than there were)."""
         self._flush()
-        if self._stamps:
-            self.stamps = np.concatenate(self._stamps)
-            self.values = np.concatenate(self._values)
-        else:
+        n = self.count
+        if n < len(self.stamps):
+            self.stamps, self.values = self.stamps[:n].copy(), self.values[:n].copy()
+        if self._first is None:
             self.values = np.zeros((0, self.width))
-        self._stamps, self._values = [], []
         return self

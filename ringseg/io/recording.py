@@ -25,6 +25,10 @@ from ringseg.io.sidecar import attach_labels
 from ringseg.io.topics import CAMERA_TYPES, assign_roles, guess_dvrk_version
 from ringseg.io.validate import check_plausible
 
+#: The fewest bytes a stored message takes (a ROS 1 record's header and lengths; MCAP and SQLite
+#: add more): bounds the arrays sized from a recording's index.
+MIN_RECORD_BYTES = 32
+
 
 def read_recording(path: str | Path, *, source: str = "measured", topic_map: Mapping[str, str] | None = None,
                    drop_nonfinite: bool = False, gap_threshold_s: float = 0.1,
@@ -94,6 +98,7 @@ def _read_bag(path: Path, fmt: str, source: str, topic_map: Mapping[str, str] | 
         counts = bag.topics
         roles = assign_roles(str(path), {t: ty for t, (ty, _) in counts.items()}, source, topic_map)
         used = {t for r in roles.values() for t in r.values()}
+        most = _stored_bytes(path) // MIN_RECORD_BYTES  # no index, even a damaged one, sizes arrays beyond this
         decoders: dict[str, TopicDecoder] = {}
         indexers: dict[str, CameraIndexer] = {}
         kin: dict[int, Callable] = {}
@@ -105,7 +110,10 @@ def _read_bag(path: Path, fmt: str, source: str, topic_map: Mapping[str, str] | 
                 return bag.deserialize(raw, _mt)
 
             if conn.topic in used:
-                d = decoders.setdefault(conn.topic, TopicDecoder(conn.topic, mt, bag.typestore, des, bag.ros1))
+                if conn.topic not in decoders:
+                    decoders[conn.topic] = TopicDecoder(conn.topic, mt, bag.typestore, des, bag.ros1,
+                                                        expected=min(counts[conn.topic][1], most))
+                d = decoders[conn.topic]
                 kin[conn.id] = d.add
             elif mt in CAMERA_TYPES:
                 ix = indexers.setdefault(conn.topic, CameraIndexer(conn.topic, mt, des, bag.ros1))
@@ -122,6 +130,11 @@ def _read_bag(path: Path, fmt: str, source: str, topic_map: Mapping[str, str] | 
         for d in decoders.values():
             d.finish()
     return _assemble(path, fmt, counts, roles, decoders, indexers, drop_nonfinite, gap_threshold_s)
+
+
+def _stored_bytes(path: Path) -> int:
+    """Bytes of a recording: its file, or the files of a bag folder."""
+    return path.stat().st_size if path.is_file() else sum(f.stat().st_size for f in path.rglob("*") if f.is_file())
 
 
 def _joint_columns(d: TopicDecoder) -> tuple[np.ndarray, int | None]:
@@ -150,14 +163,19 @@ def _jaw_column(d: TopicDecoder) -> int:
 def _assemble(path: Path, fmt: str, counts: dict, roles: dict[str, dict[str, str]],
               decoders: dict[str, TopicDecoder], indexers: dict[str, CameraIndexer], drop_nonfinite: bool,
               gap_threshold_s: float) -> Trace:
+    """The trace from the decoded topics, holding one topic's copy at a time: a topic recorded at the
+    time base's stamps is used as it is; another is paired by an index array (int32 when it fits)."""
     warnings: list[str] = []
     stamps: dict[str, np.ndarray] = {}
     values: dict[str, np.ndarray] = {}
     for topic, d in decoders.items():
         order, w = clean_order(topic, d.stamps)
         warnings.extend(w)
-        stamps[topic] = d.stamps if len(order) == len(d.stamps) and not w else d.stamps[order]
-        values[topic] = d.values if stamps[topic] is d.stamps else d.values[order]
+        if w:
+            d.stamps, d.values = d.stamps[order], d.values[order]
+        del order
+        stamps[topic], values[topic] = d.stamps, d.values
+        d.stamps = d.values = None  # held here only: freed as the arms are built
     arm_names = [a for a in ARM_NAMES if a in roles] + sorted(a for a in roles if a not in ARM_NAMES)
     first = roles[arm_names[0]]
     base_topic = next(first[r] for r in ("joints", "cp", "local_cp") if r in first)
@@ -167,20 +185,22 @@ def _assemble(path: Path, fmt: str, counts: dict, roles: dict[str, dict[str, str
     origin = int(base[0])
     tol = int(round(gap_threshold_s * 1e9))
     keep = np.ones(len(base), bool)
-    index: dict[str, np.ndarray] = {}
+    index: dict[str, np.ndarray | None] = {}
     max_off = 0
-    for topic in stamps:
-        if topic == base_topic:
+    small = np.int32 if max(map(len, stamps.values())) < 2**31 else np.int64
+    for topic, st in stamps.items():
+        if topic == base_topic or np.array_equal(st, base):
             index[topic] = None  # identity
             continue
-        idx, off = nearest(base, stamps[topic])
+        idx, off = nearest(base, st)
         far = off > tol
         if far.any():
             warnings.append(f"{topic}: {int(far.sum())} samples of {base_topic} have no message within "
                             f"{gap_threshold_s} s, dropped")
         keep &= ~far
-        index[topic] = idx
+        index[topic] = idx.astype(small)
         max_off = max(max_off, int(off[~far].max()) if (~far).any() else 0)
+        del idx, off, far
     for topic, vals in values.items():
         bad = ~np.isfinite(vals).all(axis=1)
         if bad.any():
@@ -193,13 +213,32 @@ def _assemble(path: Path, fmt: str, counts: dict, roles: dict[str, dict[str, str
             keep &= ~(bad if index[topic] is None else bad[index[topic]])
     if keep.sum() < 2:
         raise TopicError(base_topic, f"fewer than 2 samples left after pairing topics within {gap_threshold_s} s")
-    rows = np.flatnonzero(keep)
+    rows = None if keep.all() else np.flatnonzero(keep).astype(small)
+    del keep
+    uses: dict[str, int] = {}
+    for r in roles.values():
+        for topic in r.values():
+            uses[topic] = uses.get(topic, 0) + 1
 
-    def column(topic: str, cols: list[int] | np.ndarray | None = None) -> np.ndarray:
-        """The topic's values on the kept rows of the time base (paired by nearest stamp)."""
-        idx = index[topic]
-        sel = rows if idx is None else idx[rows]
-        return values[topic][sel] if cols is None else values[topic][sel[:, None], np.asarray(cols)[None, :]]
+    def column(topic: str, cols: list[int] | np.ndarray) -> np.ndarray:
+        """The topic's values on the kept rows of the time base (paired by nearest stamp); the topic's
+        array is freed after its last use."""
+        vals, idx = values[topic], index[topic]
+        sel = rows if idx is None else (idx if rows is None else idx[rows])
+        cols = [int(c) for c in cols]
+        if sel is None and cols == list(range(vals.shape[1])):
+            out = vals  # the topic's own array: no copy
+        else:
+            out = np.empty((len(base) if sel is None else len(sel), len(cols)))
+            for j, c in enumerate(cols):
+                out[:, j] = vals[:, c] if sel is None else vals[sel, c]
+        return out
+
+    def done(topic: str) -> None:
+        uses[topic] -= 1
+        if not uses[topic]:
+            values.pop(topic, None)
+            index.pop(topic, None)
 
     arms: dict[str, ArmTrace] = {}
     missing: list[str] = []
@@ -214,21 +253,22 @@ def _assemble(path: Path, fmt: str, counts: dict, roles: dict[str, dict[str, str
         if "joints" in r:
             d = decoders[r["joints"]]
             cols, jaw_col = _joint_columns(d)
+            if "jaw" not in r and jaw_col is not None:
+                jaw = column(r["joints"], [jaw_col])[:, 0]
             joints = column(r["joints"], cols)
             recorded = tuple(d.names[c] for c in cols) if d.names else ()
             names_seen.append(d.names)
-            if "jaw" not in r and jaw_col is not None:
-                jaw = column(r["joints"], [jaw_col])[:, 0]
+            done(r["joints"])
         if "jaw" in r:
             jaw = column(r["jaw"], [_jaw_column(decoders[r["jaw"]])])[:, 0]
+            done(r["jaw"])
         if "cp" in r:
             pos, ori = column(r["cp"], [0, 1, 2]), continuous_quaternions(column(r["cp"], [3, 4, 5, 6]))
+            done(r["cp"])
         if "local_cp" in r:
             lpos = column(r["local_cp"], [0, 1, 2])
             lori = continuous_quaternions(column(r["local_cp"], [3, 4, 5, 6]))
-        for topic in r.values():  # free each topic's decoded values once its arm is built (peak memory)
-            values.pop(topic, None)
-            decoders[topic].values = None
+            done(r["local_cp"])
         arms[arm] = ArmTrace(arm, joints=joints, jaw=jaw, position=pos, orientation=ori, local_position=lpos,
                              local_orientation=lori, joint_names_recorded=recorded)
         missing.extend(f"{arm}: {what}" for what, ok in (("joints", joints is not None), ("jaw", jaw is not None),
@@ -248,5 +288,5 @@ def _assemble(path: Path, fmt: str, counts: dict, roles: dict[str, dict[str, str
                         dvrk_version=guess_dvrk_version(roles, names_seen), rates_hz=rates,
                         pairing_tolerance_s=gap_threshold_s, pairing_max_offset_s=max_off / 1e9,
                         gaps=tuple(gaps), warnings=tuple(warnings), missing=tuple(missing))
-    time = seconds(base[rows], origin)
+    time = seconds(base if rows is None else base[rows], origin)
     return Trace(time=time, arms=arms, cameras=tuple(sorted(cameras, key=lambda s: s.topic)), source=source)
