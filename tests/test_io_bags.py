@@ -175,7 +175,7 @@ def test_vectorised_ros1_writer_equals_rosbags_writer(tmp_path, example):
         for topic, mt, *_ in topics + cams:
             if topic not in conns:
                 conns[topic] = w.add_connection(topic, mt, typestore=ts)
-        items = [(int(t), k, topic, buf[i].tobytes()) for k, (topic, _, buf) in enumerate(topics)
+        items = [(int(t), k, topic, enc(i, i + 1).tobytes()) for k, (topic, _, enc) in enumerate(topics)
                  for i, t in enumerate(stamps)] + [(t, len(topics) + k, topic, data)
                                                    for k, (topic, _, t, data) in enumerate(cams)]
         for t, _, topic, data in sorted(items):

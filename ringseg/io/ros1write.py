@@ -1,9 +1,10 @@
 """A vectorised ROS 1 bag writer (format 2.0, uncompressed chunks) for fixed-layout topics at common stamps.
 
 Why: ``rosbags.rosbag1.Writer.write`` costs about 10 us a message in Python; a two-arm 4-minute
-recording has 192,000 messages. Here every kinematic topic is one (n, L) array of serialised messages
+recording has 192,000 messages. Here every kinematic topic's messages are fixed-width rows of bytes
 (:mod:`ringseg.io.codec`) sharing the trace's stamps, so the message records of one sample are one
-fixed-width row and a chunk is a block of rows: the bag is assembled with numpy. Camera messages
+fixed-width row and a chunk is a block of rows: the bag is assembled with numpy, one chunk's rows
+serialised at a time. Camera messages
 (few, large) are placed between rows at their own stamps. Message definitions and md5 sums come from
 the rosbags typestore; tests check that rosbags reads the result back message for message.
 """
@@ -11,7 +12,7 @@ the rosbags typestore; tests check that rosbags reads the result back message fo
 from __future__ import annotations
 
 import struct
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -68,18 +69,20 @@ def _message_rows(cid: int, stamps: np.ndarray, msgs: np.ndarray) -> np.ndarray:
     return rows
 
 
-def write_ros1(path: Path, typestore: Any, stamps: np.ndarray, topics: Sequence[tuple[str, str, np.ndarray]],
+def write_ros1(path: Path, typestore: Any, stamps: np.ndarray,
+               topics: Sequence[tuple[str, str, Callable[[int, int], np.ndarray]]],
                cams: Sequence[tuple[str, str, int, bytes]], chunk_bytes: int = CHUNK_BYTES) -> None:
-    """Write a ROS 1 bag: ``topics`` (topic, msgtype, (n, L) messages at ``stamps``) and ``cams``
-    (topic, msgtype, stamp ns, message bytes); chunks of about ``chunk_bytes`` of kinematic records.
-    Log times equal the stamps."""
+    """Write a ROS 1 bag: ``topics`` (topic, msgtype, ``encode(a, b)`` giving the (b - a, L) messages
+    of samples a..b at ``stamps``) and ``cams`` (topic, msgtype, stamp ns, message bytes); chunks of
+    about ``chunk_bytes`` of kinematic records, each serialised when it is written. Log times equal
+    the stamps."""
     names: dict[str, int] = {}
     conn_type: dict[int, str] = {}
     for topic, msgtype, *_ in list(topics) + list(cams):
         if topic not in names:
             names[topic] = len(names)
             conn_type[names[topic]] = msgtype
-    widths = np.array([_message_rows(names[t], stamps[:1], m[:1]).shape[1] for t, _, m in topics], int)
+    widths = np.array([_message_rows(names[t], stamps[:1], enc(0, 1)).shape[1] for t, _, enc in topics], int)
     starts = np.concatenate([[0], np.cumsum(widths)[:-1]]).astype(int)
     W = int(widths.sum())
 
@@ -87,7 +90,7 @@ def write_ros1(path: Path, typestore: Any, stamps: np.ndarray, topics: Sequence[
         """The records of samples a..b, one row per sample (made per chunk: never the whole bag in memory)."""
         if not topics:
             return np.zeros((b - a, 0), np.uint8)
-        return np.hstack([_message_rows(names[t], stamps[a:b], m[a:b]) for t, _, m in topics])
+        return np.hstack([_message_rows(names[t], stamps[a:b], enc(a, b)) for t, _, enc in topics])
 
     kin_ids = [names[t] for t, _, _ in topics]
     cam_at = np.searchsorted(stamps, np.array([c[2] for c in cams], np.int64), side="right")  # after equal stamps

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import os
 import tempfile
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -55,59 +55,70 @@ def format_for(path: str | Path, fmt: str | None = None) -> str:
                                     "(ROS 2 bag folder); or give fmt=")
 
 
-def _kinematic_topics(trace: Trace, stamps: np.ndarray, typestore: Any, ros1: bool) -> list[tuple[str, str, np.ndarray]]:
-    """(topic, msgtype, (n, L) uint8 serialised messages) for every arm quantity present."""
+#: A kinematic topic to write: (topic, msgtype, encode) where ``encode(a, b)`` gives the serialised
+#: messages of samples a..b as a (b - a, L) uint8 array (made block by block, never for the whole trace).
+KinematicTopic = tuple[str, str, Callable[[int, int], np.ndarray]]
+
+
+def _kinematic_topics(trace: Trace, stamps: np.ndarray, typestore: Any, ros1: bool) -> list[KinematicTopic]:
+    """(topic, msgtype, encode) for every arm quantity present; the first and last message of each
+    are checked against ``rosbags``' serialiser here."""
     out = []
     zero = stamp_msg(typestore, 0)
     for arm, a in trace.arms.items():
-        items: list[tuple[str, Any, str, dict[str, np.ndarray]]] = []
+        items: list[tuple[str, Any, str, Callable[[int, int], dict[str, np.ndarray]]]] = []
         if a.joints is not None:
             items.append((f"/{arm}/measured_js", joint_state(typestore, zero, JOINT_NAMES, 6),
-                          "sensor_msgs/msg/JointState", {"position": a.joints}))
+                          "sensor_msgs/msg/JointState", lambda i, j, a=a: {"position": a.joints[i:j]}))
         if a.jaw is not None:
             items.append((f"/{arm}/jaw/measured_js", joint_state(typestore, zero, ("jaw",), 1),
-                          "sensor_msgs/msg/JointState", {"position": a.jaw[:, None]}))
+                          "sensor_msgs/msg/JointState", lambda i, j, a=a: {"position": a.jaw[i:j, None]}))
         if a.position is not None and a.orientation is not None:
             items.append((f"/{arm}/measured_cp", pose_stamped(typestore, zero, BASE_FRAME),
-                          "geometry_msgs/msg/PoseStamped", {"pose": np.hstack([a.position, a.orientation])}))
+                          "geometry_msgs/msg/PoseStamped",
+                          lambda i, j, a=a: {"pose": np.hstack([a.position[i:j], a.orientation[i:j]])}))
         if a.local_position is not None and a.local_orientation is not None:
             items.append((f"/{arm}/local/measured_cp", pose_stamped(typestore, zero, LOCAL_FRAME.format(arm=arm)),
                           "geometry_msgs/msg/PoseStamped",
-                          {"pose": np.hstack([a.local_position, a.local_orientation])}))
-        for topic, template, msgtype, fields in items:
+                          lambda i, j, a=a: {"pose": np.hstack([a.local_position[i:j], a.local_orientation[i:j]])}))
+        for topic, template, msgtype, values in items:
             lay = layout_for(typestore, template, msgtype, ros1)
             assert lay is not None, msgtype
-            fields = dict(fields, sec=stamps // 1_000_000_000, nsec=stamps % 1_000_000_000)
-            if "seq" in lay.fields:
-                fields["seq"] = np.arange(len(stamps))
-            buf = lay.encode(fields)
-            _check_against_rosbags(typestore, template, msgtype, ros1, buf, fields, topic)
-            out.append((topic, msgtype, buf))
+
+            def encode(i: int, j: int, lay: Any = lay, values: Callable = values) -> np.ndarray:
+                fields = dict(values(i, j), sec=stamps[i:j] // 1_000_000_000, nsec=stamps[i:j] % 1_000_000_000)
+                if "seq" in lay.fields:
+                    fields["seq"] = np.arange(i, j)
+                return lay.encode(fields)
+
+            for k in {0, len(stamps) - 1}:
+                _check_against_rosbags(typestore, template, msgtype, ros1, encode(k, k + 1), k, stamps[k],
+                                       values(k, k + 1), topic)
+            out.append((topic, msgtype, encode))
     return out
 
 
-def _check_against_rosbags(typestore: Any, template: Any, msgtype: str, ros1: bool, buf: np.ndarray,
-                           fields: dict[str, np.ndarray], topic: str) -> None:
-    """The vectorised bytes of the first and last message must equal ``rosbags``' serialisation."""
+def _check_against_rosbags(typestore: Any, template: Any, msgtype: str, ros1: bool, buf: np.ndarray, i: int,
+                           ns: int, fields: dict[str, np.ndarray], topic: str) -> None:
+    """The vectorised bytes ``buf`` (1, L) of message ``i`` (stamp ``ns``, values ``fields``) must equal
+    ``rosbags``' serialisation."""
     import dataclasses
 
     serialize = typestore.serialize_ros1 if ros1 else typestore.serialize_cdr
-    for i in {0, len(buf) - 1}:
-        stamp = stamp_msg(typestore, int(fields["sec"][i]) * 1_000_000_000 + int(fields["nsec"][i]))
-        header = dataclasses.replace(template.header, stamp=stamp)
-        if "seq" in fields:
-            header = dataclasses.replace(header, seq=int(fields["seq"][i]))
-        if "position" in fields:
-            msg = dataclasses.replace(template, header=header, position=np.asarray(fields["position"][i], float))
-        else:
-            p = np.asarray(fields["pose"][i], float)
-            T = typestore.types
-            pose = T["geometry_msgs/msg/Pose"](position=T["geometry_msgs/msg/Point"](x=p[0], y=p[1], z=p[2]),
-                                               orientation=T["geometry_msgs/msg/Quaternion"](x=p[3], y=p[4], z=p[5],
-                                                                                             w=p[6]))
-            msg = dataclasses.replace(template, header=header, pose=pose)
-        if bytes(serialize(msg, msgtype)) != buf[i].tobytes():
-            raise RuntimeError(f"{topic}: vectorised serialisation differs from rosbags' (message {i})")
+    header = dataclasses.replace(template.header, stamp=stamp_msg(typestore, int(ns)))
+    if "seq" in {f.name for f in dataclasses.fields(header)}:
+        header = dataclasses.replace(header, seq=i)
+    if "position" in fields:
+        msg = dataclasses.replace(template, header=header, position=np.asarray(fields["position"][0], float))
+    else:
+        p = np.asarray(fields["pose"][0], float)
+        T = typestore.types
+        pose = T["geometry_msgs/msg/Pose"](position=T["geometry_msgs/msg/Point"](x=p[0], y=p[1], z=p[2]),
+                                           orientation=T["geometry_msgs/msg/Quaternion"](x=p[3], y=p[4], z=p[5],
+                                                                                         w=p[6]))
+        msg = dataclasses.replace(template, header=header, pose=pose)
+    if bytes(serialize(msg, msgtype)) != buf[0].tobytes():
+        raise RuntimeError(f"{topic}: vectorised serialisation differs from rosbags' (message {i})")
 
 
 def write_recording(trace: Trace, path: str | Path, *, frames: Iterable[RGBDFrame] = (), fmt: str | None = None) -> Path:
@@ -150,27 +161,37 @@ def write_recording(trace: Trace, path: str | Path, *, frames: Iterable[RGBDFram
     return path
 
 
-def _merged(stamps: np.ndarray, topics: Sequence, cams: Sequence) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Write order over all messages: (timestamp, source, row) sorted by time then source index."""
-    n = len(stamps)
-    ts = [np.broadcast_to(stamps, (len(topics), n)).ravel(), np.array([c[2] for c in cams], np.int64)]
-    src = [np.repeat(np.arange(len(topics)), n), len(topics) + np.arange(len(cams))]
-    row = [np.tile(np.arange(n), len(topics)), np.zeros(len(cams), np.int64)]
-    ts_, src_, row_ = (np.concatenate(x) for x in (ts, src, row))
-    order = np.lexsort((src_, ts_))
-    return ts_[order], src_[order], row_[order]
+#: Samples whose messages are serialised at once when writing through ``rosbags`` (a few MB).
+WRITE_BLOCK = 4096
 
 
-def _write_all(writer: Any, conns: list, stamps: np.ndarray, topics: Sequence, cams: Sequence) -> None:
-    ts, src, row = _merged(stamps, topics, cams)
-    bufs = [b for _, _, b in topics]
-    k = len(topics)
+def _write_all(writer: Any, conns: list, stamps: np.ndarray, topics: Sequence[KinematicTopic], cams: Sequence) -> None:
+    """Every message in time order, block by block of :data:`WRITE_BLOCK` samples: at equal stamps the
+    kinematic topics in their order, then the camera messages (stamps are strictly increasing)."""
+    k, n = len(topics), len(stamps)
+    cam_ns = np.array([c[2] for c in cams], np.int64)
+    cam_order = np.lexsort((np.arange(len(cams)), cam_ns))
+    cam_at = np.searchsorted(stamps, cam_ns[cam_order], side="right")  # written after row cam_at - 1
     write = writer.write
-    for t, s, r in zip(ts.tolist(), src.tolist(), row.tolist()):
-        if s < k:
-            write(conns[s], t, bufs[s][r].tobytes())
-        else:
-            write(conns[s], t, cams[s - k][3])
+    ci = 0
+
+    def cams_before(row: int) -> None:
+        nonlocal ci
+        while ci < len(cam_order) and cam_at[ci] <= row:
+            c = int(cam_order[ci])
+            write(conns[k + c], int(cam_ns[c]), cams[c][3])
+            ci += 1
+
+    for a in range(0, n, WRITE_BLOCK):
+        b = min(n, a + WRITE_BLOCK)
+        bufs = [enc(a, b) for _, _, enc in topics]
+        for r in range(a, b):
+            cams_before(r)
+            t = int(stamps[r])
+            for s, buf in enumerate(bufs):
+                write(conns[s], t, buf[r - a].tobytes())
+        del bufs
+    cams_before(n)
 
 
 def _connections(add: Any, typestore: Any, topics: Sequence, cams: Sequence) -> list:
