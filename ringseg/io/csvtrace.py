@@ -32,8 +32,12 @@ GROUPS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("local_orientation", ("local_qx", "local_qy", "local_qz", "local_qw")))
 
 
-def csv_columns(trace: Trace) -> tuple[list[str], np.ndarray]:
-    """Column names and the (n, k) table of a trace."""
+#: Rows written or parsed at once (a block's text is a few MB).
+CHUNK_ROWS = 8192
+
+
+def csv_columns(trace: Trace) -> tuple[list[str], list[np.ndarray]]:
+    """Column names and the arrays that fill them, each (n, k) (views of the trace's arrays)."""
     names, cols = ["time"], [np.asarray(trace.time, float)[:, None]]
     for arm, a in trace.arms.items():
         for field, sub in GROUPS:
@@ -41,18 +45,19 @@ def csv_columns(trace: Trace) -> tuple[list[str], np.ndarray]:
             if v is not None:
                 names += [f"{arm}_{s}" for s in sub]
                 cols.append(np.asarray(v, float).reshape(len(trace.time), -1))
-    return names, np.hstack(cols)
+    return names, cols
 
 
 def write_csv(trace: Trace, path: str | Path) -> Path:
     """Write ``trace`` in the CSV form (atomically), and its labels sidecar when it has segments."""
     check_trace(trace, str(path))
-    names, table = csv_columns(trace)
+    names, cols = csv_columns(trace)
 
-    def write(tmp: Path) -> None:  # row by row into the file: no copy of the text in memory
+    def write(tmp: Path) -> None:  # block by block of rows into the file: no copy of the table or its text
         with tmp.open("w", encoding="utf-8") as f:
             f.write(MAGIC + "\n" + ",".join(names) + "\n")
-            np.savetxt(f, table, fmt="%.17g", delimiter=",")
+            for a in range(0, len(trace.time), CHUNK_ROWS):
+                np.savetxt(f, np.hstack([c[a:a + CHUNK_ROWS] for c in cols]), fmt="%.17g", delimiter=",")
 
     write_with(path, write)
     if trace.segments is not None:
@@ -79,10 +84,6 @@ def _split(path: Path, header: list[str]) -> dict[str, dict[str, list[int]]]:
                     raise InputFileError(f"{path}: columns {', '.join(got)}", f"expected all of {', '.join(want)} "
                                                                               "in this order")
     return arms
-
-
-#: Rows parsed at once by :func:`read_csv` (a chunk's text is a few MB).
-CHUNK_ROWS = 8192
 
 
 def _count_rows(path: Path) -> int:
