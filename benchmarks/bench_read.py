@@ -9,8 +9,11 @@ Targets: ours <= 1.5x the loop; peak memory <= 3x the arrays.  ``python benchmar
 
 ``--hours H`` measures memory on a long recording instead: a two-arm 100 Hz trace of H hours written
 as CSV and as a ROS 1 bag, then for each the peak resident memory (``VmHWM`` of a fresh process,
-reset after start-up and generation through ``/proc/self/clear_refs``) of writing it and of reading it,
-beside the size of the trace's arrays. Target: reading within 2x the arrays.
+reset after start-up through ``/proc/self/clear_refs``) of writing it (beyond the trace, generated
+before the reset), of reading it, and of reading it then identifying it (unsupervised, kinematics
+only: ``identify --mode unsupervised --frames none``), beside the size of the trace's arrays.
+Targets: reading, and reading then identifying, within 2x the arrays. ``--steps`` picks some of
+write, read, identify (write is always run first: it makes the file).
 """
 
 from __future__ import annotations
@@ -108,6 +111,8 @@ def _long_trace(hours: float):
 def one_step(step: str, path: Path, hours: float) -> None:
     """In this (fresh) process: ``write`` or ``read`` ``path``; print the peak resident memory added (bytes)
     and the arrays' size."""
+    from ringseg.identify.params import IdentifyParams
+    from ringseg.identify.pipeline import identify
     from ringseg.io import read_recording, write_csv, write_recording
 
     if step == "write":
@@ -115,35 +120,48 @@ def one_step(step: str, path: Path, hours: float) -> None:
         before = _reset_peak()
         (write_csv if path.suffix == ".csv" else write_recording)(trace, path)
     else:
+        params = IdentifyParams.for_inputs(kind="recordings", frames="none", mode="unsupervised")
         before = _reset_peak()
-        trace = read_recording(path)
+        trace = read_recording(path, labels=False)
+        if step == "identify":
+            ident = identify([trace], [None], params, [path.name])
+            print(f"{sum(len(t.bounds) for t in ident.traces)} segments", file=sys.stderr)
     print(_status_kb("VmHWM") * 1024 - before, array_bytes(trace))
 
 
-def memory(hours: float) -> None:
-    """Peak resident memory of writing and reading an ``hours``-long trace as CSV and as a bag."""
-    print(f"two-arm 100 Hz trace of {hours:g} h ({int(hours * 360000)} samples)")
+STEPS = ("write", "read", "identify")
+
+
+def memory(hours: float, steps: tuple[str, ...] = STEPS, names: tuple[str, ...] = ("long.csv", "long.bag")) -> None:
+    """Peak resident memory of writing, reading, and reading then identifying an ``hours``-long
+    trace as CSV and as a bag, each step in a fresh process."""
+    print(f"two-arm 100 Hz trace of {hours:g} h ({int(hours * 360000)} samples); ratio = peak RSS / arrays "
+          "(write: added to the trace held; read, identify: target <= 2)")
     with tempfile.TemporaryDirectory(prefix="ringseg-bench-") as d:
-        for name in ("long.csv", "long.bag"):
+        for name in names:
             path = Path(d) / name
-            for step in ("write", "read"):
+            for step in ("write",) + tuple(s for s in steps if s != "write"):
                 t0 = time.perf_counter()
                 out = subprocess.run([sys.executable, __file__, "--step", step, "--path", str(path), "--hours", str(hours)],
                                      capture_output=True, text=True, check=True)
                 peak, arrays = map(int, out.stdout.split())
-                print(f"  {name:9s} {step:5s} {time.perf_counter() - t0:7.1f} s  peak RSS +{peak / 1e6:8.1f} MB   "
-                      f"arrays {arrays / 1e6:7.1f} MB   ratio {peak / arrays:5.2f}   file {path.stat().st_size / 1e6:8.1f} MB")
+                note = out.stderr.strip().splitlines()[-1] if out.stderr.strip() else ""
+                print(f"  {name:9s} {step:8s} {time.perf_counter() - t0:7.1f} s  peak RSS +{peak / 1e6:8.1f} MB   "
+                      f"arrays {arrays / 1e6:7.1f} MB   ratio {peak / arrays:5.2f}   file {path.stat().st_size / 1e6:8.1f} MB"
+                      f"  {note}", flush=True)
 
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--hours", type=float, default=None, help="measure memory on a recording this long")
-    ap.add_argument("--step", choices=("write", "read"), help=argparse.SUPPRESS)
+    ap.add_argument("--steps", default=",".join(STEPS), help="with --hours: steps to measure (default: all)")
+    ap.add_argument("--formats", default="csv,bag", help="with --hours: csv, bag or both (default: both)")
+    ap.add_argument("--step", choices=STEPS, help=argparse.SUPPRESS)
     ap.add_argument("--path", type=Path, help=argparse.SUPPRESS)
     a = ap.parse_args()
     if a.step:
         one_step(a.step, a.path, a.hours)
     elif a.hours is not None:
-        memory(a.hours)
+        memory(a.hours, tuple(a.steps.split(",")), tuple(f"long.{f}" for f in a.formats.split(",")))
     else:
         main()
