@@ -178,7 +178,8 @@ def pam(D: np.ndarray, k: int, max_swaps: int = 200) -> np.ndarray:
     medoids = [int(np.argmin(D.sum(axis=1)))]
     nearest = D[:, medoids[0]].copy()
     while len(medoids) < k:
-        gain = np.maximum(nearest[:, None] - D, 0.0).sum(axis=0)
+        gain = nearest[:, None] - D  # one (N, N) temporary, clipped in place
+        gain = np.maximum(gain, 0.0, out=gain).sum(axis=0)
         gain[medoids] = -1.0
         c = int(np.argmax(gain))
         medoids.append(c)

@@ -32,8 +32,15 @@ class Distances:
     h_max: float
 
     def mixed(self) -> np.ndarray:
-        """(N, N) the paper's mixed distance on [f1, f2, f3], in [0, sqrt(2)]."""
-        return np.sqrt((self.euclidean / self.e_max) ** 2 + (self.hamming / self.h_max) ** 2)
+        """(N, N) the paper's mixed distance on [f1, f2, f3], in [0, sqrt(2)] (computed in place: one
+        (N, N) temporary beside the result)."""
+        d = self.euclidean / self.e_max
+        np.square(d, out=d)
+        h = self.hamming / self.h_max
+        np.square(h, out=h)
+        d += h
+        del h
+        return np.sqrt(d, out=d)
 
     def boolean(self) -> np.ndarray:
         """(N, N) the distance on [f2, f3] alone (used for short actions), in [0, 1]."""
