@@ -160,12 +160,12 @@ def test_vectorised_ros1_writer_equals_rosbags_writer(tmp_path, example):
 
     from ringseg.io.messages import camera_messages
     from ringseg.io.ros1write import write_ros1
-    from ringseg.io.writers import WRITE_EPOCH_NS, _kinematic_topics
+    from ringseg.io.writers import WRITE_EPOCH_NS, kinematic_topics
 
     trace, frames = example
     ts = get_typestore(Stores.ROS1_NOETIC)
     stamps = WRITE_EPOCH_NS + np.round(trace.time * 1e9).astype(np.int64)
-    topics = _kinematic_topics(trace, stamps, ts, True)
+    topics = kinematic_topics(trace, stamps, ts, True)
     edge = [-500_000_000, int(trace.time[-1] * 1e9) + 10**9]  # before the first and after the last sample
     cams = camera_messages(ts, frames, [WRITE_EPOCH_NS + int(round(f.time * 1e9)) + 3 for f in frames], True)
     cams += camera_messages(ts, frames[:2], [WRITE_EPOCH_NS + e for e in edge], True)

@@ -162,6 +162,8 @@ def test_a_label_map_renames_every_gesture_file_kind(tmp_path, capsys):
     trial = task / "kinematics" / "AllGestures" / "T_B001.txt"
     assert [s.action for s in read_jigsaws_trial(trial, transcription_for(trial), {"G1": "move_ring"}).segments] \
         == ["move_ring", "G2", "move_ring"]   # a label the map does not name keeps its own name
+    from ringseg.io.recording import read_recording
+    assert [s.action for s in read_recording(trial, label_map={"G2": "grasp"}).segments] == ["G1", "grasp", "G1"]
     table = compass_table(tmp_path / "desk01.txt")
     for path in (table, task):
         for extra, names in (([], ("G1", "G2")), (["--label-map", str(lmap)], ("move_ring", "grasp"))):

@@ -58,7 +58,7 @@ def read_recording(path: str | Path, *, source: str = "measured", topic_map: Map
     if table == "jigsaws":
         from ringseg.io.jigsaws import read_jigsaws_trial, transcription_for
 
-        return read_jigsaws_trial(path, transcription_for(path))
+        return read_jigsaws_trial(path, transcription_for(path), label_map)
     if table == "table":
         from ringseg.io.table import read_table
 

@@ -60,7 +60,7 @@ def format_for(path: str | Path, fmt: str | None = None) -> str:
 KinematicTopic = tuple[str, str, Callable[[int, int], np.ndarray]]
 
 
-def _kinematic_topics(trace: Trace, stamps: np.ndarray, typestore: Any, ros1: bool) -> list[KinematicTopic]:
+def kinematic_topics(trace: Trace, stamps: np.ndarray, typestore: Any, ros1: bool) -> list[KinematicTopic]:
     """(topic, msgtype, encode) for every arm quantity present; the first and last message of each
     are checked against ``rosbags``' serialiser here."""
     out = []
@@ -143,7 +143,7 @@ def write_recording(trace: Trace, path: str | Path, *, frames: Iterable[RGBDFram
     typestore = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
     t0 = float(trace.time[0])
     stamps = WRITE_EPOCH_NS + np.round((trace.time - t0) * 1e9).astype(np.int64)
-    topics = _kinematic_topics(trace, stamps, typestore, ros1)
+    topics = kinematic_topics(trace, stamps, typestore, ros1)
     cams = camera_messages(typestore, frames, [WRITE_EPOCH_NS + int(round((f.time - t0) * 1e9)) for f in frames], ros1)
     with atomic_path(path, suffix="" if fmt.startswith("ros2") else None) as tmp:
         if ros1:
@@ -183,18 +183,26 @@ def _write_all(writer: Any, conns: list, stamps: np.ndarray, topics: Sequence[Ki
             ci += 1
 
     for a in range(0, n, WRITE_BLOCK):
-        b = min(n, a + WRITE_BLOCK)
-        bufs = [enc(a, b) for _, _, enc in topics]
-        for r in range(a, b):
-            cams_before(r)
-            t = int(stamps[r])
-            for s, buf in enumerate(bufs):
-                write(conns[s], t, buf[r - a].tobytes())
-        del bufs
+        write_rows(write, conns, stamps, topics, a, min(n, a + WRITE_BLOCK), cams_before)
     cams_before(n)
 
 
-def _connections(add: Any, typestore: Any, topics: Sequence, cams: Sequence) -> list:
+def write_rows(write: Callable[[Any, int, bytes], Any], conns: list, stamps: np.ndarray,
+               topics: Sequence[KinematicTopic], a: int, b: int,
+               before_row: Callable[[int], None] | None = None) -> None:
+    """The kinematic messages of samples ``a..b`` (stamps in ns) through ``write(conn, ns, bytes)``, in
+    time order and at equal stamps in the topics' order; ``before_row(r)`` runs before row ``r``."""
+    bufs = [enc(a, b) for _, _, enc in topics]
+    for r in range(a, b):
+        if before_row is not None:
+            before_row(r)
+        t = int(stamps[r])
+        for s, buf in enumerate(bufs):
+            write(conns[s], t, buf[r - a].tobytes())
+
+
+def connections(add: Any, typestore: Any, topics: Sequence, cams: Sequence) -> list:
+    """One writer connection per message source of ``topics`` then ``cams`` (a topic shared by sources is added once)."""
     by_topic: dict[str, Any] = {}
     conns = []
     for topic, msgtype, *_ in list(topics) + list(cams):
@@ -207,5 +215,5 @@ def _connections(add: Any, typestore: Any, topics: Sequence, cams: Sequence) -> 
 def _write_ros2(tmp: Path, typestore: Any, stamps: np.ndarray, topics: Sequence, cams: Sequence,
                 plugin: StoragePlugin) -> None:
     with Writer2(tmp, version=9, storage_plugin=plugin) as w:
-        conns = _connections(w.add_connection, typestore, topics, cams)
+        conns = connections(w.add_connection, typestore, topics, cams)
         _write_all(w, conns, stamps, topics, cams)

@@ -25,7 +25,7 @@ from rosbags.typesys import Stores, get_typestore
 from ringseg.core.errors import InputFileError, ParameterError
 from ringseg.core.model import Trace
 from ringseg.io.validate import check_trace
-from ringseg.io.writers import WRITE_EPOCH_NS, _connections, _kinematic_topics, _merged
+from ringseg.io.writers import WRITE_EPOCH_NS, connections, kinematic_topics, write_rows
 
 
 def write_growing(trace: Trace, path: str | Path, rate: float = 1.0, slice_s: float = 0.1,
@@ -44,32 +44,30 @@ def write_growing(trace: Trace, path: str | Path, rate: float = 1.0, slice_s: fl
     typestore = get_typestore(Stores.ROS2_HUMBLE)
     t = np.asarray(trace.time, dtype=float)
     stamps = WRITE_EPOCH_NS + np.round((t - t[0]) * 1e9).astype(np.int64)
-    topics = _kinematic_topics(trace, stamps, typestore, False)
-    ts, src, row = _merged(stamps, topics, [])
+    topics = kinematic_topics(trace, stamps, typestore, False)
     work = path if folder else Path(tempfile.mkdtemp(dir=path.parent, prefix=f".{path.name}."))
     inner = work if folder else work / "bag"
     try:
         writer = Writer2(inner, version=9, storage_plugin=StoragePlugin.MCAP)
         writer.open()
-        conns = _connections(writer.add_connection, typestore, topics, [])
+        conns = connections(writer.add_connection, typestore, topics, [])
         mcap = writer.storage.path
         if not folder:
             os.link(mcap, path)  # the growing file under its own name (the same inode)
-        bufs = [b for _, _, b in topics]
-        ends = np.searchsorted(ts, stamps[0] + np.arange(1, int(np.ceil((t[-1] - t[0]) / slice_s)) + 2)
+        ends = np.searchsorted(stamps, stamps[0] + np.arange(1, int(np.ceil((t[-1] - t[0]) / slice_s)) + 2)
                                * round(slice_s * 1e9), side="left")
         wall0, lo = clock(), 0
         for hi in ends:
-            for k in range(lo, int(hi)):
-                writer.write(conns[src[k]], int(ts[k]), bufs[src[k]][row[k]].tobytes())
+            hi = int(hi)
             if hi > lo:
+                write_rows(writer.write, conns, stamps, topics, lo, hi)
                 if rate > 0:
-                    wait = wall0 + (ts[hi - 1] - ts[0]) / 1e9 / rate - clock()
+                    wait = wall0 + (stamps[hi - 1] - stamps[0]) / 1e9 / rate - clock()
                     if wait > 0:
                         sleep(wait)
                 writer.storage.close_chunk()  # one chunk a slice, flushed: a follower reads it now
                 writer.storage.bio.flush()
-            lo = int(hi)
+            lo = hi
         writer.close()
     except BaseException:
         if folder:
