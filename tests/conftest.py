@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
+
+# The commands that take many recordings run them in this process unless a test asks for workers
+# (tests/test_batch.py): the suite already uses both cores, and a cluster per command would slow it.
+os.environ.setdefault("RINGSEG_WORKERS", "1")
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED_DATA = ROOT.parent / "shared" / "data"

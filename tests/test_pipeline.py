@@ -302,7 +302,8 @@ def _identification_options(capsys, monkeypatch, command: str) -> dict[str, str]
             entries[current] += " " + line.strip()
         else:
             current = None
-    return {k: v for k, v in entries.items() if k not in ("-h", "--debug", "--out", "--json")}
+    batch = ("--workers", "--scheduler", "--ship")  # how to run many recordings, not identification
+    return {k: v for k, v in entries.items() if k not in ("-h", "--debug", "--out", "--json") + batch}
 
 
 def test_identify_help_shows_few_options_each_with_its_default(capsys, monkeypatch):

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import time as _time
 from collections.abc import Callable, Iterable
+from pathlib import Path
 
 import numpy as np
 
@@ -112,16 +113,34 @@ def twin_sources(inputs: Inputs, *, render: bool) -> list[TwinFluents]:
     return [TwinFluents(t, scene_beside(n), render=render, where=n) for t, n in zip(inputs.traces, inputs.names)]
 
 
+def _check_frames(frames: str, kind: str) -> None:
+    if frames not in FRAMES:
+        raise ParameterError("--frames", f"expected one of {', '.join(FRAMES)}, got {frames!r}")
+    if frames != "none" and kind == "jigsaws":
+        raise ParameterError("--frames", "JIGSAWS has no scene: use --frames none")
+
+
+def fluent_source(trace: Trace, path: str | Path, frames: str, where: str | None = None) -> Callable | None:
+    """The fluent source for ``--frames`` ``frames`` of one trace read from ``path`` (its scene and
+    camera beside it; ``where`` names it in errors, default ``path``): what a worker makes for the
+    recording it holds (:mod:`ringseg.batch`). None for ``none``."""
+    _check_frames(frames, "recordings")
+    if frames == "none":
+        return None
+    if frames == "recorded":
+        from ringseg.perception.recorded import recorded_source
+
+        return recorded_source(trace, path)
+    return TwinFluents(trace, scene_beside(path), render=frames == "twin", where=where or str(path))
+
+
 def fluent_sources(inputs: Inputs, frames: str) -> list[Callable | None]:
     """The fluent source of each trace of ``inputs`` for ``--frames`` ``frames`` (:data:`FRAMES`;
     None per trace for ``none``). :class:`ParameterError` for an unknown name, or a frame source for
     JIGSAWS (no scene)."""
-    if frames not in FRAMES:
-        raise ParameterError("--frames", f"expected one of {', '.join(FRAMES)}, got {frames!r}")
+    _check_frames(frames, inputs.kind)
     if frames == "none":
         return [None] * len(inputs.traces)
-    if inputs.kind == "jigsaws":
-        raise ParameterError("--frames", "JIGSAWS has no scene: use --frames none")
     if frames == "recorded":
         from ringseg.perception.recorded import recorded_sources
 

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from ringseg.cli.arguments import add_batch_arguments
 from ringseg.core.errors import ParameterError
 
 if TYPE_CHECKING:
@@ -81,26 +82,52 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("recordings", nargs="+", metavar="RECORDING", help="recordings (classified together)")
     add_identification_arguments(p)
     p.add_argument("--out", required=True, help="result.json to write")
+    add_batch_arguments(p)
+
+
+def segment_inputs(args: argparse.Namespace, paths: list[str], params: IdentifyParams):
+    """The tracks of every recording of PATHs of kind dataset/recordings, each a task
+    (:mod:`ringseg.batch`, ``--workers``/``--scheduler``/``--ship``), with their fluent sources'
+    summaries and the batch (its failures)."""
+    import functools
+
+    from ringseg import batch
+    from twin.fluent_source import fluent_source
+
+    if args.ship and args.scheduler is None:
+        raise ParameterError("--ship", "sends recordings to the workers of a --scheduler; give one")
+    return batch.segment_recordings(batch.recordings(paths, ship=args.ship), params,
+                                    functools.partial(fluent_source, frames=args.frames),
+                                    workers=args.workers, scheduler=args.scheduler)
 
 
 def run(args: argparse.Namespace) -> int:
+    from ringseg import batch
     from ringseg.core.atomic import write_json
     from ringseg.core.progress import progress
-    from ringseg.identify.pipeline import executions, identify, identify_authors
+    from ringseg.identify.pipeline import executions, identify, identify_authors, identify_segments
     from ringseg.io.authors import read_authors_segments
-    from ringseg.io.inputs import input_kind, load_inputs
+    from ringseg.io.inputs import RECORDING_KINDS, input_kind, load_inputs
     from ringseg.io.result import result_json
     from ringseg.perception.fluents import frames_note
     from twin.fluent_source import fluent_sources
 
-    params = params_from_args(args, input_kind(Path(args.recordings[0])))  # checked before the inputs are read
-    inputs = load_inputs(args.recordings)
-    sources = fluent_sources(inputs, args.frames)
-    if inputs.kind == "authors":
-        ident = identify_authors([read_authors_segments(f) for f in inputs.folders], params)
+    kind = input_kind(Path(args.recordings[0]))
+    params = params_from_args(args, kind)  # checked before the inputs are read
+    done = None
+    if kind in RECORDING_KINDS:  # one task per recording
+        tracks, sources, done = segment_inputs(args, args.recordings, params)
+        if not tracks:
+            return batch.report(done)
+        ident = identify_segments(tracks, params)
     else:
-        bar = iter(progress(range(len(inputs.traces)), "identify", total=len(inputs.traces)))
-        ident = identify(inputs.traces, sources, params, inputs.names, on_trace=lambda i: next(bar, None))
+        inputs = load_inputs(args.recordings)
+        sources = fluent_sources(inputs, args.frames)
+        if inputs.kind == "authors":
+            ident = identify_authors([read_authors_segments(f) for f in inputs.folders], params)
+        else:
+            bar = iter(progress(range(len(inputs.traces)), "identify", total=len(inputs.traces)))
+            ident = identify(inputs.traces, sources, params, inputs.names, on_trace=lambda i: next(bar, None))
     out = result_json(ident, args.frames)
     write_json(args.out, out)
     n = len(out["segments"])
@@ -112,4 +139,4 @@ def run(args: argparse.Namespace) -> int:
         print("note: " + out["labels_used"])
     if (note := frames_note(sources)) is not None:
         print(note)
-    return 0
+    return 0 if done is None else batch.report(done)

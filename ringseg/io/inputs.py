@@ -49,37 +49,66 @@ def input_kind(path: Path) -> str:
     raise InputFileError(path, "not found")
 
 
-def load_inputs(paths: Sequence[str | Path]) -> Inputs:
-    """Read PATHs of one kind (several are one dataset): every recording of a dataset's manifest
-    (with its labels), every trial of a JIGSAWS task, each recording given, or the authors' folders."""
+@dataclass(frozen=True)
+class RecordingRef:
+    """A recording of a dataset or given as a PATH, unread: its name (the path as given or as the
+    manifest makes it), its path and the labels file the manifest names (None: the sidecar)."""
+
+    name: str
+    path: Path
+    labels: Path | None = None
+
+
+#: The kinds whose recordings are read one by one (:func:`recording_refs`).
+RECORDING_KINDS = ("dataset", "recordings")
+
+
+def recording_refs(paths: Sequence[str | Path]) -> list[RecordingRef]:
+    """The recordings of PATHs of kind ``dataset`` (every recording of each manifest) or
+    ``recordings``, in order, without reading them."""
+    paths = [Path(p) for p in paths]
+    if inputs_kind(paths) == "dataset":
+        return [RecordingRef(str(rec["path"]), Path(rec["path"]),
+                             None if rec.get("labels") is None else Path(rec["labels"]))
+                for folder in paths for rec in read_manifest(folder)]
+    return [RecordingRef(str(p), p) for p in paths]
+
+
+def dataset_name(paths: Sequence[str | Path], kind: str) -> str | None:
+    """The folder name of a single dataset PATH (None for several, or another kind)."""
+    return Path(paths[0]).name if kind == "dataset" and len(paths) == 1 else None
+
+
+def inputs_kind(paths: Sequence[str | Path]) -> str:
+    """The one kind (:func:`input_kind`) of PATHs; :class:`ParameterError` for none, or a mix."""
     if not paths:
         raise ParameterError("PATH", "give at least one path")
-    paths = [Path(p) for p in paths]
-    kinds = {p: input_kind(p) for p in paths}
+    kinds = {Path(p): input_kind(Path(p)) for p in paths}
     if len(set(kinds.values())) > 1:
         raise ParameterError("PATH", "all paths must be of one kind; got " +
                              ", ".join(f"{p} ({k})" for p, k in kinds.items()))
-    kind = kinds[paths[0]]
+    return next(iter(kinds.values()))
+
+
+def load_inputs(paths: Sequence[str | Path]) -> Inputs:
+    """Read PATHs of one kind (several are one dataset): every recording of a dataset's manifest
+    (with its labels), every trial of a JIGSAWS task, each recording given, or the authors' folders."""
+    paths = [Path(p) for p in paths]
+    kind = inputs_kind(paths)
     if kind == "authors":
         return Inputs(kind, [], [], paths, "test-c")
     traces: list[Trace] = []
     names: list[str] = []
-    if kind == "dataset":
-        for folder in paths:
-            for rec in read_manifest(folder):
-                traces.append(read_recording(rec["path"], labels=rec.get("labels")))
-                names.append(str(rec["path"]))
+    if kind in RECORDING_KINDS:
+        for ref in recording_refs(paths):
+            traces.append(read_recording(ref.path, labels=ref.labels))
+            names.append(ref.name)
     elif kind == "jigsaws":
         for folder in paths:
             trials = list(read_jigsaws(folder))
             traces.extend(trials)
             names.extend(t.source.path for t in trials)
-    else:
-        for p in paths:
-            traces.append(read_recording(p))
-            names.append(str(p))
-    ds = paths[0].name if kind == "dataset" and len(paths) == 1 else None
-    return Inputs(kind, traces, names, paths, ds)
+    return Inputs(kind, traces, names, paths, dataset_name(paths, kind))
 
 
 def scene_beside(path: str | Path) -> Scene:
