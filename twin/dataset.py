@@ -18,9 +18,11 @@ passes :func:`ringseg.io.write_recording`), so the twin does not depend on the r
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -116,27 +118,48 @@ def write_execution(trace: Trace, ex: Execution, path: Path, writer: Writer,
             "actions": len(trace.segments or ())}
 
 
+def perform_and_write(group: Sequence[Item], folder: Path, writer: Writer, suffix: str,
+                      frames_hz: float | None = None) -> list[dict[str, object]]:
+    """Perform the one execution the items of ``group`` share (same scenario, operator and seed) and
+    write each item's recording into ``folder`` (a noisy copy for an item with ``beta``, camera
+    frames only on the noiseless one): their manifest entries. One task of :func:`make_dataset`."""
+    ex = perform(group[0], frames_hz=frames_hz)
+    entries = []
+    for it in group:
+        trace = ex.trace if it.beta is None else noisy_copy(ex, it.beta, it.seed)
+        frames = ex.frames if it.beta is None else ()
+        entry = write_execution(trace, ex, folder / f"{it.name}{suffix}", writer, frames=frames)
+        entry["beta"] = it.beta
+        entries.append(entry)
+    return entries
+
+
+Map = Callable[[Callable[[Any], Any], Sequence[Any], Sequence[str]], list[Any]]
+
+
+def _in_order(fn: Callable[[Any], Any], jobs: Sequence[Any], names: Sequence[str], desc: str = "") -> list[Any]:
+    return [fn(job) for job in progress(jobs, desc=desc)]
+
+
 def make_dataset(kind: str, seed: int, out: str | Path, writer: Writer, *, fmt: str = "bag",
-                 frames_hz: float | None = None, overwrite: bool = False, operator: str | None = None) -> Path:
+                 frames_hz: float | None = None, overwrite: bool = False, operator: str | None = None,
+                 map_: Map | None = None) -> Path:
     """Perform and write dataset ``kind`` into folder ``out``; returns the path of ``manifest.json``.
-    ``operator``: Test B's and C's profile (see :func:`items`)."""
+    ``operator``: Test B's and C's profile (see :func:`items`). Each execution is one job
+    (:func:`perform_and_write`), run by ``map_(fn, jobs, names) -> results`` (default: one after the
+    other here; :func:`ringseg.batch.mapper` runs them on Dask workers, which must reach ``out``)."""
     if fmt not in SUFFIXES:
         raise ParameterError("--format", f"expected one of {', '.join(SUFFIXES)}, got {fmt!r}")
-    todo = items(kind, seed, operator)
+    groups: dict[tuple[str, str, int], list[Item]] = {}
+    for it in items(kind, seed, operator):
+        groups.setdefault((it.scenario, it.operator, it.seed), []).append(it)
+    jobs = list(groups.values())
     out = Path(out)
     with staged_folder(out, overwrite=overwrite, last=(MANIFEST_NAME,)) as tmp:  # whole, or nothing
-        entries: list[dict[str, object]] = []
-        done: dict[tuple[str, str, int], Execution] = {}
-        for it in progress(todo, desc=f"{kind} (seed {seed})"):
-            key = (it.scenario, it.operator, it.seed)
-            if key not in done:
-                done[key] = perform(it, frames_hz=frames_hz)
-            ex = done[key]
-            trace = ex.trace if it.beta is None else noisy_copy(ex, it.beta, it.seed)
-            frames = ex.frames if it.beta is None else ()
-            entry = write_execution(trace, ex, tmp / f"{it.name}{SUFFIXES[fmt]}", writer, frames=frames)
-            entry["beta"] = it.beta
-            entries.append(entry)
+        job = functools.partial(perform_and_write, folder=tmp, writer=writer, suffix=SUFFIXES[fmt], frames_hz=frames_hz)
+        if map_ is None:
+            map_ = functools.partial(_in_order, desc=f"{kind} (seed {seed})")
+        entries = [e for done in map_(job, jobs, [g[0].name for g in jobs]) for e in done]
         write_json(tmp / MANIFEST_NAME, {"kind": kind, "seed": int(seed), "recordings": entries})
     return out / MANIFEST_NAME
 

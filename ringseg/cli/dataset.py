@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from ringseg.cli.arguments import non_negative_int, positive_float
+from ringseg.cli.arguments import add_batch_arguments, non_negative_int, positive_float
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -23,9 +23,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "(the paper's robot executions: no hesitation, correction or tremor); test-a has its "
                         "three human profiles")
     p.add_argument("--overwrite", action="store_true", help="write into a non-empty folder, replacing our own files")
+    add_batch_arguments(p, ship=False)
 
 
 def run(args: argparse.Namespace) -> int:
+    from ringseg.batch import mapper
     from ringseg.io import write_recording
     from ringseg.io.manifest import read_manifest
     from twin.dataset import make_dataset, summarize
@@ -33,7 +35,8 @@ def run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     manifest = make_dataset(args.kind, args.seed, args.out, write_recording, fmt=args.format,
                             frames_hz=args.frames_hz, overwrite=args.overwrite,
-                            operator=args.operator)
+                            operator=args.operator,
+                            map_=mapper(args.workers, args.scheduler, f"{args.kind} executions"))
     entries = read_manifest(manifest)
     print(summarize(entries))
     print(f"{manifest}: {len(entries)} recordings in {time.perf_counter() - t0:.1f} s")
