@@ -7,6 +7,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from ringseg.cli.arguments import add_batch_arguments
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("paths", nargs="+", metavar="PATH",
@@ -19,6 +21,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--validate", action="store_true",
                    help="JIGSAWS task folders: correlate the metrics with the GRS ratings and classify N/I/E "
                         "(leave-one-supertrial-out and leave-one-user-out)")
+    add_batch_arguments(p, ship=False)
 
 
 def _load(paths: list[str], option: str, need_ratings: bool = False) -> tuple[list, dict, bool]:
@@ -54,7 +57,7 @@ def _load(paths: list[str], option: str, need_ratings: bool = False) -> tuple[li
 def run(args: argparse.Namespace) -> int:
     from ringseg.core.atomic import write_json, write_text
     from ringseg.core.errors import ParameterError
-    from ringseg.core.progress import progress
+    from ringseg.batch import mapper
     from ringseg.skills import inputs
     from ringseg.skills.compare import compare
     from ringseg.skills.html import render_page
@@ -70,8 +73,7 @@ def run(args: argparse.Namespace) -> int:
     if args.result is not None:
         everyone = inputs.with_result(everyone, inputs.read_result_segments(args.result))
     everyone = inputs.unique_names(everyone)
-    bar = iter(progress(range(len(everyone)), "skills", total=len(everyone)))
-    measured = measure_all(everyone, on_each=lambda i: next(bar, None))
+    measured = measure_all(everyone, map_=mapper(args.workers, args.scheduler, "skills"))
     ours, ref = measured[:len(executions)], (measured[len(executions):] if reference is not None else None)
     comparison = compare(ours, ref)
     validation = validate(ours, ratings) if args.validate else None

@@ -12,6 +12,7 @@ The moves of a tool are the segments it acts in: a segment whose ``arm`` is the 
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -251,10 +252,13 @@ def measure(ex: Execution, vocabulary: Sequence[str] | None = None) -> Skills:
                   float(time[0]), names)
 
 
-def measure_all(executions: Sequence[Execution], on_each=None) -> list[Skills]:
+def measure_all(executions: Sequence[Execution], on_each=None, map_=None) -> list[Skills]:
     """:func:`measure` every execution with one shared action vocabulary (every action name in
-    their segments, sorted), so that they compare key for key. ``on_each(i)`` is called after each."""
+    their segments, sorted), so that they compare key for key. ``on_each(i)`` is called after each;
+    or ``map_(fn, executions, names) -> results`` measures them (:func:`ringseg.batch.mapper`)."""
     vocabulary = sorted({s.action for e in executions for s in (e.segments or ())})
+    if map_ is not None:
+        return map_(functools.partial(measure, vocabulary=vocabulary), executions, [e.name for e in executions])
     out = []
     for i, e in enumerate(executions):
         out.append(measure(e, vocabulary))
