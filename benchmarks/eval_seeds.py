@@ -10,13 +10,15 @@ deviation beside the paper's figures. ``--preset paper`` runs the paper's litera
 
 Run: ``python benchmarks/eval_seeds.py [--seeds 0-7] [--tests test-a,test-b,test-c] [--frames truth|twin]
 [--mode prototype|unsupervised] [--preset default|paper] [--tracks auto|joint|apart] [--operator autonomous]
-[--json out.json] [--plot seeds.png]``. ``--plot``: every seed's F1 (ours and f1-only) and matching
+[--json out.json] [--plot seeds.png] [--workers N | --scheduler tcp://host:port]``. Each (test, seed) is one
+task (:mod:`ringseg.batch`): on a local cluster of one process per core by default, ``--workers 1`` here. ``--plot``: every seed's F1 (ours and f1-only) and matching
 score per test beside the paper's.
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import sys
 import tempfile
 import time
@@ -26,8 +28,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from ringseg.batch import mapper  # noqa: E402
 from ringseg.core.atomic import write_json, write_with  # noqa: E402
-from ringseg.core.progress import progress  # noqa: E402
 from ringseg.evaluation.evaluate import evaluate  # noqa: E402
 from ringseg.evaluation.tables import PAPER_CLASSIFICATION, PAPER_MATCHING, PAPER_TESTS  # noqa: E402
 from ringseg.identify.params import MODES, PRESETS, IdentifyParams  # noqa: E402
@@ -64,6 +66,15 @@ def evaluate_seed(test: str, seed: int, frames: str, root: Path, mode: str = "pr
             "boundary_recall": ev["boundary"]["recall"], "boundary_precision": ev["boundary"]["precision"]}
 
 
+def seed_row(job: tuple[str, int], frames: str, mode: str, tracks: str, operator: str | None,
+             preset: str) -> dict:
+    """One (test, seed) row of the table, its dataset made in a temporary folder of its own: one task
+    of :func:`ringseg.batch.run_each` (a worker holds one dataset at a time)."""
+    test, seed = job
+    with tempfile.TemporaryDirectory(prefix="ringseg-seeds-") as tmp:
+        return evaluate_seed(test, seed, frames, Path(tmp), mode, tracks, operator, preset)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", default="0-7", help="seeds, e.g. 0-7 or 0,2,5")
@@ -75,18 +86,19 @@ def main() -> int:
     ap.add_argument("--operator", default=None, help="who performs test-b/test-c (default: the dataset's, intermediate)")
     ap.add_argument("--json", type=Path, help="also write every row and the summary here")
     ap.add_argument("--plot", type=Path, help="also draw every seed's figures beside the paper's (PNG)")
+    ap.add_argument("--workers", type=int, default=None,
+                    help="local worker processes, one dataset each at a time (default: one per core; 1: here)")
+    ap.add_argument("--scheduler", default=None, help="run on the Dask cluster at this address instead")
     args = ap.parse_args()
     seeds = seed_list(args.seeds)
     tests = [t for t in PAPER_TESTS if t in args.tests.split(",")]
     if not tests:
         ap.error(f"--tests: expected some of {', '.join(PAPER_TESTS)}, got {args.tests!r}")
-    rows = []
     t0 = time.perf_counter()
-    with tempfile.TemporaryDirectory(prefix="ringseg-seeds-") as tmp:
-        jobs = [(t, s) for s in seeds for t in tests]
-        for test, seed in progress(jobs, "datasets"):
-            rows.append(evaluate_seed(test, seed, args.frames, Path(tmp), args.mode, args.tracks, args.operator,
-                                      args.preset))
+    jobs = [(t, s) for s in seeds for t in tests]
+    row = functools.partial(seed_row, frames=args.frames, mode=args.mode, tracks=args.tracks, operator=args.operator,
+                            preset=args.preset)
+    rows = mapper(args.workers, args.scheduler, "datasets")(row, jobs, [f"{t} seed {s}" for t, s in jobs])
     print(f"frames {args.frames}, {args.mode} mode, preset {args.preset}, tracks {args.tracks}, seeds {args.seeds}, "
           f"test-b/c by {args.operator or DEFAULT_BC_OPERATOR} "
           f"({time.perf_counter() - t0:.0f} s)")
