@@ -1,0 +1,88 @@
+"""Many recordings in this process and on a local Dask cluster: the speed-up and the same result.
+
+Makes Test A for seeds 0-2 (9 recordings each) and takes the first N recordings (default 24), then
+segments them with ``--frames twin`` sources (replay, rendering and perception at each candidate:
+the expensive part) twice in the same run: in this process (``--workers 1``) and on a local cluster
+of ``--workers`` single-threaded processes (:mod:`ringseg.batch`). Both are classified together
+(``identify_segments``) and written as ``result.json``; the two must be the same bytes. Prints each
+run's wall time, the speed-up, the machine's load average (timings on a loaded machine say little)
+and the peak resident memory of each worker.
+
+Run: ``python benchmarks/bench_batch.py [--recordings 24] [--workers 2] [--frames twin|truth] [--keep DIR]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import json
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from ringseg import batch  # noqa: E402
+from ringseg.identify.params import IdentifyParams  # noqa: E402
+from ringseg.identify.pipeline import identify_segments  # noqa: E402
+from ringseg.io import write_recording  # noqa: E402
+from ringseg.io.result import result_json  # noqa: E402
+from twin.dataset import make_dataset  # noqa: E402
+from twin.fluent_source import fluent_source  # noqa: E402
+
+SEEDS = (0, 1, 2)
+
+
+def recordings(root: Path, n: int, workers: int) -> list[str]:
+    """The first ``n`` recordings of Test A for :data:`SEEDS`, made under ``root`` (kept if there)."""
+    paths: list[str] = []
+    for seed in SEEDS:
+        folder = root / f"test-a-{seed}"
+        if not (folder / "manifest.json").is_file():
+            make_dataset("test-a", seed, folder, write_recording, map_=batch.mapper(workers, desc="test-a executions"))
+        paths += [str(p) for p in sorted(folder.glob("*.bag"))]
+    return paths[:n]
+
+
+def run(paths: list[str], frames: str, workers: int) -> tuple[bytes, float, batch.Batch]:
+    """Segment and classify ``paths`` on ``workers``: result.json's bytes, wall seconds, the batch."""
+    params = IdentifyParams.for_inputs(kind="recordings", frames=frames)
+    t0 = time.perf_counter()
+    tracks, _, done = batch.segment_recordings(batch.recordings(paths), params,
+                                               functools.partial(fluent_source, frames=frames), workers=workers)
+    ident = identify_segments(tracks, params)
+    seconds = time.perf_counter() - t0
+    if done.failures:
+        raise SystemExit("; ".join(f"{f.name}: {f.error}" for f in done.failures))
+    return json.dumps(result_json(ident, frames), indent=1).encode(), seconds, done
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--recordings", type=int, default=24, help="how many recordings (default 24, at most 27)")
+    ap.add_argument("--workers", type=int, default=2, help="local worker processes (default 2)")
+    ap.add_argument("--frames", default="twin", choices=("twin", "truth"))
+    ap.add_argument("--keep", type=Path, default=None, help="make (or reuse) the datasets here, not in a temporary folder")
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory(prefix="ringseg-bench-batch-") as tmp:
+        root = args.keep or Path(tmp)
+        paths = recordings(root, args.recordings, args.workers)
+        load0 = os.getloadavg()
+        serial, t_serial, _ = run(paths, args.frames, 1)
+        parallel, t_parallel, done = run(paths, args.frames, args.workers)
+        load1 = os.getloadavg()
+    print(f"{len(paths)} recordings (Test A seeds {SEEDS[0]}-{SEEDS[-1]}), frames {args.frames}")
+    print(f"in this process: {t_serial:7.1f} s")
+    print(f"{done.workers} workers:     {t_parallel:7.1f} s   speed-up {t_serial / t_parallel:.2f}x")
+    print(f"result.json identical: {serial == parallel}")
+    print(f"load average (1, 5, 15 min) before {load0[0]:.1f} {load0[1]:.1f} {load0[2]:.1f}, "
+          f"after {load1[0]:.1f} {load1[1]:.1f} {load1[2]:.1f} on {os.cpu_count()} cores")
+    for worker, mb in sorted(done.peak_mb.items()):
+        print(f"peak memory of worker {worker}: {mb:.0f} MB")
+    return 0 if serial == parallel else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
