@@ -25,6 +25,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from ringseg import batch  # noqa: E402
+from ringseg.cli.arguments import positive_int  # noqa: E402
 from ringseg.identify.params import IdentifyParams  # noqa: E402
 from ringseg.identify.pipeline import identify_segments  # noqa: E402
 from ringseg.io import write_recording  # noqa: E402
@@ -62,7 +63,7 @@ def run(paths: list[str], frames: str, workers: int) -> tuple[bytes, float, batc
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--recordings", type=int, default=24, help="how many recordings (default 24, at most 27)")
-    ap.add_argument("--workers", type=int, default=2, help="local worker processes (default 2)")
+    ap.add_argument("--workers", type=positive_int, default=2, help="local worker processes (default 2)")
     ap.add_argument("--frames", default="twin", choices=("twin", "truth"))
     ap.add_argument("--keep", type=Path, default=None, help="make (or reuse) the datasets here, not in a temporary folder")
     args = ap.parse_args()

@@ -29,6 +29,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from ringseg.batch import mapper  # noqa: E402
+from ringseg.cli.arguments import positive_int  # noqa: E402
 from ringseg.core.atomic import write_json, write_with  # noqa: E402
 from ringseg.evaluation.evaluate import evaluate  # noqa: E402
 from ringseg.evaluation.tables import PAPER_CLASSIFICATION, PAPER_MATCHING, PAPER_TESTS  # noqa: E402
@@ -86,7 +87,7 @@ def main() -> int:
     ap.add_argument("--operator", default=None, help="who performs test-b/test-c (default: the dataset's, intermediate)")
     ap.add_argument("--json", type=Path, help="also write every row and the summary here")
     ap.add_argument("--plot", type=Path, help="also draw every seed's figures beside the paper's (PNG)")
-    ap.add_argument("--workers", type=int, default=None,
+    ap.add_argument("--workers", type=positive_int, default=None,
                     help="local worker processes, one dataset each at a time (default: one per core; 1: here)")
     ap.add_argument("--scheduler", default=None, help="run on the Dask cluster at this address instead")
     args = ap.parse_args()

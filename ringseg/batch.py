@@ -124,7 +124,9 @@ def _in_process(fn: Callable[[Any], Any], items: Sequence[Any], names: Sequence[
 @contextlib.contextmanager
 def _client(scheduler: str | None, n: int) -> Iterator[Any]:
     """A Dask client of the cluster at ``scheduler``, or of a new local cluster of ``n``
-    single-threaded processes on 127.0.0.1 (no dashboard), closed on the way out (Ctrl-C included)."""
+    single-threaded processes listening on 127.0.0.1 only (its HTTP server on a free port), each sent
+    one task at a time (worker saturation 1), closed on the way out (Ctrl-C included)."""
+    import dask
     from distributed import Client, LocalCluster
 
     if scheduler is not None:
@@ -135,14 +137,15 @@ def _client(scheduler: str | None, n: int) -> Iterator[Any]:
         with client:
             yield client
         return
-    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                      dashboard_address=None, silence_logs=logging.ERROR) as cluster, \
+    with dask.config.set({"distributed.scheduler.worker-saturation": 1.0}), \
+            LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                         dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR) as cluster, \
             Client(cluster, set_as_default=False) as client:
         yield client
 
 
 def _on_cluster(client: Any, fn: Callable[[Any], Any], items: Sequence[Any], names: Sequence[str]) -> Batch:
-    from distributed import as_completed
+    from distributed import KilledWorker, as_completed
     from distributed.diagnostics.progressbar import progress as dask_progress
 
     futures = [client.submit(_attempt, fn, item, pure=False) for item in items]
@@ -157,9 +160,7 @@ def _on_cluster(client: Any, fn: Callable[[Any], Any], items: Sequence[Any], nam
         i = index[fut.key]
         try:
             value, error, worker, peak = fut.result()
-        except Exception as exc:  # noqa: BLE001 - a worker that died (KilledWorker) fails its item only
-            if type(exc).__name__ != "KilledWorker":
-                raise
+        except KilledWorker as exc:  # the worker died running it (crash, memory): this item fails, not the batch
             value, error, worker, peak = None, f"the worker running it died ({exc})", "", 0.0
         fut.release()
         results[i] = value

@@ -75,7 +75,7 @@ def test_an_existing_cluster_through_scheduler_with_and_without_ship(dataset, tm
     serial = tmp_path / "serial.json"
     assert main(["identify", str(dataset), "--frames", "truth", "--out", str(serial), "--workers", "1"]) == 0
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                      dashboard_address=None) as cluster:
+                      dashboard_address="127.0.0.1:0") as cluster:
         for ship in ([], ["--ship"]):
             out = tmp_path / f"cluster{len(ship)}.json"
             assert main(["identify", str(dataset), "--frames", "truth", "--out", str(out),

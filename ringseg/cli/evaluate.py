@@ -6,7 +6,11 @@ import argparse
 from pathlib import Path
 
 from ringseg.cli.arguments import add_batch_arguments
-from ringseg.cli.identify import add_identification_arguments, params_from_args, segment_inputs
+from ringseg.cli.identify import (
+    add_identification_arguments,
+    params_from_args,
+    segment_inputs,
+)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -40,7 +44,12 @@ def run(args: argparse.Namespace) -> int:
     from ringseg.core.progress import progress
     from ringseg.evaluation.evaluate import evaluate, order_keys
     from ringseg.evaluation.tables import PAPER_TESTS, plot_results, print_tables
-    from ringseg.identify.pipeline import class_list, identify, identify_authors, identify_segments
+    from ringseg.identify.pipeline import (
+        class_list,
+        identify,
+        identify_authors,
+        identify_segments,
+    )
     from ringseg.io.authors import read_authors_segments
     from ringseg.io.inputs import RECORDING_KINDS, dataset_name, input_kind, load_inputs
     from ringseg.perception.fluents import frames_note

@@ -105,7 +105,12 @@ def run(args: argparse.Namespace) -> int:
     from ringseg import batch
     from ringseg.core.atomic import write_json
     from ringseg.core.progress import progress
-    from ringseg.identify.pipeline import executions, identify, identify_authors, identify_segments
+    from ringseg.identify.pipeline import (
+        executions,
+        identify,
+        identify_authors,
+        identify_segments,
+    )
     from ringseg.io.authors import read_authors_segments
     from ringseg.io.inputs import RECORDING_KINDS, input_kind, load_inputs
     from ringseg.io.result import result_json

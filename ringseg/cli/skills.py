@@ -55,9 +55,9 @@ def _load(paths: list[str], option: str, need_ratings: bool = False) -> tuple[li
 
 
 def run(args: argparse.Namespace) -> int:
+    from ringseg.batch import mapper
     from ringseg.core.atomic import write_json, write_text
     from ringseg.core.errors import ParameterError
-    from ringseg.batch import mapper
     from ringseg.skills import inputs
     from ringseg.skills.compare import compare
     from ringseg.skills.html import render_page
