@@ -8,11 +8,12 @@ matching score and average F1 (ours and the f1-only baseline), then their mean a
 deviation beside the paper's figures. ``--preset paper`` runs the paper's literal reading instead
 (see :data:`ringseg.identify.params.PRESETS`).
 
-Run: ``python benchmarks/eval_seeds.py [--seeds 0-7] [--tests test-a,test-b,test-c] [--frames truth|twin]
+Run: ``python benchmarks/eval_seeds.py [--seeds 0-7] [--tests test-a,test-b,test-c] [--frames truth|twin|kinematic]
 [--mode prototype|unsupervised] [--preset default|paper] [--tracks auto|joint|apart] [--operator autonomous]
-[--json out.json] [--plot seeds.png] [--workers N | --scheduler tcp://host:port]``. Each (test, seed) is one
-task (:mod:`ringseg.batch`): on a local cluster of one process per core by default, ``--workers 1`` here. ``--plot``: every seed's F1 (ours and f1-only) and matching
-score per test beside the paper's.
+[--json out.json] [--plot seeds.png] [--workers N | --scheduler tcp://host:port]``. ``--plot``: every seed's
+F1 (ours and f1-only) and matching score per test beside the paper's. Each (test, seed) is one task
+(:mod:`ringseg.batch`): on a local cluster of one process per core by default, in this process with
+``--workers 1``; the table is the same either way.
 """
 
 from __future__ import annotations
@@ -29,7 +30,6 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from ringseg.batch import mapper  # noqa: E402
-from ringseg.cli.arguments import positive_int  # noqa: E402
 from ringseg.core.atomic import write_json, write_with  # noqa: E402
 from ringseg.evaluation.evaluate import evaluate  # noqa: E402
 from ringseg.evaluation.tables import PAPER_CLASSIFICATION, PAPER_MATCHING, PAPER_TESTS  # noqa: E402
@@ -79,7 +79,7 @@ def seed_row(job: tuple[str, int], frames: str, mode: str, tracks: str, operator
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", default="0-7", help="seeds, e.g. 0-7 or 0,2,5")
-    ap.add_argument("--frames", default="truth", choices=("truth", "twin"))
+    ap.add_argument("--frames", default="truth", choices=("truth", "twin", "kinematic"))
     ap.add_argument("--mode", default="prototype", choices=MODES)
     ap.add_argument("--preset", default="default", choices=tuple(PRESETS))
     ap.add_argument("--tests", default=",".join(PAPER_TESTS), help="tests, comma-separated (default all three)")
@@ -87,10 +87,12 @@ def main() -> int:
     ap.add_argument("--operator", default=None, help="who performs test-b/test-c (default: the dataset's, intermediate)")
     ap.add_argument("--json", type=Path, help="also write every row and the summary here")
     ap.add_argument("--plot", type=Path, help="also draw every seed's figures beside the paper's (PNG)")
-    ap.add_argument("--workers", type=positive_int, default=None,
+    ap.add_argument("--workers", type=int, default=None,
                     help="local worker processes, one dataset each at a time (default: one per core; 1: here)")
     ap.add_argument("--scheduler", default=None, help="run on the Dask cluster at this address instead")
     args = ap.parse_args()
+    if args.workers is not None and args.workers < 1:
+        ap.error(f"--workers: expected a whole number >= 1, got {args.workers}")
     seeds = seed_list(args.seeds)
     tests = [t for t in PAPER_TESTS if t in args.tests.split(",")]
     if not tests:

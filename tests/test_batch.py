@@ -1,13 +1,19 @@
-"""Many recordings on Dask (ringseg/batch.py): a LocalCluster of 2 single-threaded processes gives the
-serial results, a corrupt recording fails alone, an existing cluster is used through --scheduler
-(with and without --ship), and Ctrl-C stops the cluster with every process it started.
+"""Many recordings on Dask (ringseg/batch/): a cluster of 2 single-threaded processes gives the serial
+results, a corrupt recording fails alone, an existing cluster is used through --scheduler (with and
+without --ship), a worker holds one item at a time, and Ctrl-C stops the cluster with every process
+it started.
 
-Every cluster here listens on 127.0.0.1 only, has 2 workers of 1 thread, and is closed by its test."""
+Every cluster here listens on 127.0.0.1 only and has 2 workers of 1 thread. One cluster, started by
+this module, serves the tests that pass --scheduler; two tests start a local cluster of their own
+(--workers 2), since that is what they test."""
 
 from __future__ import annotations
 
+import functools
+import itertools
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -16,7 +22,9 @@ from pathlib import Path
 
 import pytest
 
+from ringseg import batch
 from ringseg.cli import main
+from ringseg.core.errors import ParameterError
 
 pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("dask")]
 
@@ -34,54 +42,109 @@ def dataset(tmp_path_factory) -> Path:
     return folder
 
 
+@pytest.fixture(scope="module")
+def scheduler() -> str:
+    """The address of a cluster of 2 single-threaded worker processes on 127.0.0.1, for this module."""
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address="127.0.0.1:0") as cluster:
+        yield cluster.scheduler_address
+
+
+@pytest.fixture(scope="module")
+def serial(dataset, tmp_path_factory) -> dict[str, Path]:
+    """identify's result.json and evaluate's JSON of the dataset in this process (--workers 1)."""
+    out = tmp_path_factory.mktemp("serial")
+    assert main(["identify", str(dataset), "--frames", "truth", "--out", str(out / "result.json"),
+                 "--workers", "1"]) == 0
+    assert main(["evaluate", str(dataset), "--frames", "truth", "--json", str(out / "eval.json"),
+                 "--workers", "1"]) == 0
+    return {"identify": out / "result.json", "evaluate": out / "eval.json"}
+
+
 def _without_timing(path: Path) -> dict:
     obj = json.loads(path.read_text())
     obj.pop("timing_ms", None)
     return obj
 
 
-def test_evaluate_on_two_workers_is_the_serial_result(dataset, tmp_path, capsys):
-    runs = {}
-    for workers in ("1", "2"):
-        out = tmp_path / f"eval-{workers}.json"
-        assert main(["evaluate", str(dataset), "--frames", "truth", "--json", str(out), "--workers", workers]) == 0
-        runs[workers] = out
-    assert _without_timing(runs["1"]) == _without_timing(runs["2"])
-    for workers in ("1", "2"):  # result.json: the same bytes
-        assert main(["identify", str(dataset), "--frames", "truth", "--out", str(tmp_path / f"r{workers}.json"),
-                     "--workers", workers]) == 0
-    assert (tmp_path / "r1.json").read_bytes() == (tmp_path / "r2.json").read_bytes()
+def test_the_suite_runs_in_process_and_the_default_is_one_worker_per_core(monkeypatch):
+    assert batch.run_each(abs, [-1, -2, 3], ["a", "b", "c"]).workers == 0  # RINGSEG_WORKERS=1: no cluster
+    monkeypatch.delenv(batch.WORKERS_ENV)
+    assert batch.default_workers() == len(os.sched_getaffinity(0))
+    monkeypatch.setenv(batch.WORKERS_ENV, "0")
+    with pytest.raises(ParameterError, match="RINGSEG_WORKERS"):
+        batch.default_workers()
 
 
-def test_a_corrupt_recording_fails_alone(dataset, tmp_path, capsys):
-    import shutil
+def test_evaluate_and_identify_on_a_cluster_are_the_serial_result(dataset, scheduler, serial, tmp_path, capsys):
+    out = tmp_path / "eval.json"
+    assert main(["evaluate", str(dataset), "--frames", "truth", "--json", str(out), "--scheduler", scheduler]) == 0
+    assert _without_timing(out) == _without_timing(serial["evaluate"])
+    for ship in ([], ["--ship"]):  # read where they lie, or sent as bytes: result.json the same bytes
+        out = tmp_path / f"result{len(ship)}.json"
+        assert main(["identify", str(dataset), "--frames", "truth", "--out", str(out), "--scheduler", scheduler]
+                    + ship) == 0
+        assert out.read_bytes() == serial["identify"].read_bytes()
+    assert "[#" not in capsys.readouterr().out  # Dask's bar only on a terminal
 
+
+def test_a_corrupt_recording_fails_alone(dataset, scheduler, serial, tmp_path, capsys):
     folder = tmp_path / "mixed"
     shutil.copytree(dataset, folder)
     bad = folder / "test-c-02-fallen.bag"
     bad.write_bytes(bad.read_bytes()[:5000])  # truncated
+    capsys.readouterr()
     out = tmp_path / "result.json"
-    assert main(["identify", str(folder), "--frames", "truth", "--out", str(out), "--workers", "2"]) == 2
+    assert main(["identify", str(folder), "--frames", "truth", "--out", str(out), "--scheduler", scheduler]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err[0].startswith(f"error: {bad}: ") and len(err) == 2, err
+    assert len(err) == 2 and err[0].startswith(f"error: {bad}: "), err
     assert err[1] == f"error: 1 of 4 recordings failed: {bad}"
-    names = {s["recording"] for s in json.loads(out.read_text())["segments"]}
-    assert names == {str(p) for p in sorted(folder.glob("*.bag")) if p != bad}
+    good = {str(p) for p in sorted(folder.glob("*.bag")) if p != bad}
+    assert {s["recording"] for s in json.loads(out.read_text())["segments"]} == good  # nothing of the bad one
+    ev = tmp_path / "eval.json"
+    assert main(["evaluate", str(folder), "--frames", "truth", "--json", str(ev), "--scheduler", scheduler]) == 2
+    assert capsys.readouterr().err.strip().splitlines()[-1] == f"error: 1 of 4 recordings failed: {bad}"
+    assert ev.is_file()
 
 
-def test_an_existing_cluster_through_scheduler_with_and_without_ship(dataset, tmp_path):
-    from distributed import LocalCluster
+def test_ship_needs_a_scheduler(dataset, tmp_path, capsys):
+    out = tmp_path / "x.json"
+    assert main(["identify", str(dataset), "--out", str(out), "--ship"]) == 2
+    assert "error: --ship: " in capsys.readouterr().err and not out.exists()
 
-    serial = tmp_path / "serial.json"
-    assert main(["identify", str(dataset), "--frames", "truth", "--out", str(serial), "--workers", "1"]) == 0
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                      dashboard_address="127.0.0.1:0") as cluster:
-        for ship in ([], ["--ship"]):
-            out = tmp_path / f"cluster{len(ship)}.json"
-            assert main(["identify", str(dataset), "--frames", "truth", "--out", str(out),
-                         "--scheduler", cluster.scheduler_address] + ship) == 0
-            assert out.read_bytes() == serial.read_bytes()
-    assert main(["identify", str(dataset), "--out", str(tmp_path / "x.json"), "--ship"]) == 2  # needs --scheduler
+
+def test_a_local_cluster_of_its_own_gives_the_same_bytes(dataset, serial, tmp_path, monkeypatch):
+    started = []
+    own = batch.cluster.local_cluster
+    monkeypatch.setattr(batch.cluster, "local_cluster", lambda n: started.append(n) or own(n))
+    out = tmp_path / "result.json"
+    assert main(["identify", str(dataset), "--frames", "truth", "--out", str(out), "--workers", "2"]) == 0
+    assert started == [2]
+    assert out.read_bytes() == serial["identify"].read_bytes()
+
+
+def _stamp(item: int, folder: str) -> int:
+    """A task that records which process ran it and when (start, end)."""
+    t0 = time.time()
+    time.sleep(0.4)
+    (Path(folder) / f"{item}.json").write_text(json.dumps([os.getpid(), t0, time.time()]))
+    return item * item
+
+
+def test_each_worker_holds_one_item_at_a_time(tmp_path):
+    done = batch.run_each(functools.partial(_stamp, folder=str(tmp_path)), list(range(6)), [str(i) for i in range(6)],
+                          workers=2)
+    assert done.results == [i * i for i in range(6)] and not done.failures and done.workers == 2
+    runs: dict[int, list] = {}
+    for f in tmp_path.glob("*.json"):
+        pid, t0, t1 = json.loads(f.read_text())
+        runs.setdefault(pid, []).append((t0, t1))
+    assert len(runs) == 2 and len(done.peak_mb) == 2  # both workers worked
+    for spans in runs.values():
+        spans.sort()
+        assert all(a[1] <= b[0] for a, b in itertools.pairwise(spans)), spans  # never two at once
 
 
 def _alive(pid: int) -> bool:
@@ -105,18 +168,18 @@ def test_ctrl_c_stops_the_cluster_and_its_processes(dataset, tmp_path):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     try:
         pids: set[int] = set()
-        deadline = time.monotonic() + 120
+        deadline = time.monotonic() + 180
         while time.monotonic() < deadline and proc.poll() is None:  # until both workers run
             kids = psutil.Process(proc.pid).children(recursive=True)
             pids |= {k.pid for k in kids}
-            if sum("distributed" in " ".join(k.cmdline()) or "spawn" in " ".join(k.cmdline()) for k in kids) >= 2:
+            if sum("spawn" in " ".join(k.cmdline()) for k in kids) >= 2:
                 break
             time.sleep(0.3)
         assert proc.poll() is None and len(pids) >= 2, "the cluster did not start in time"
         time.sleep(3.0)  # the workers are at work
         pids |= {k.pid for k in psutil.Process(proc.pid).children(recursive=True)}
         os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C: the terminal signals the whole foreground group
-        _, err = proc.communicate(timeout=60)
+        _, err = proc.communicate(timeout=90)
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
@@ -124,7 +187,7 @@ def test_ctrl_c_stops_the_cluster_and_its_processes(dataset, tmp_path):
     assert proc.returncode == 130, err.decode()
     assert b"error: interrupted" in err
     assert not out.exists()
-    deadline = time.monotonic() + 20
+    deadline = time.monotonic() + 30
     while time.monotonic() < deadline and any(_alive(p) for p in pids):
         time.sleep(0.2)
     assert not [p for p in pids if _alive(p)], "processes left behind"

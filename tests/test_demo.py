@@ -46,7 +46,7 @@ def test_demo_writes_every_output(demo_dir, capsys):
 def test_demo_refuses_to_overwrite_without_asking(demo_dir, capsys):
     before = (demo_dir / "report.html").read_bytes()
     assert main(["demo", "--out", str(demo_dir)]) == 2
-    assert "already holds demo outputs" in capsys.readouterr().err
+    assert "not empty; choose a new folder or pass --overwrite" in capsys.readouterr().err
     assert (demo_dir / "report.html").read_bytes() == before
 
 
@@ -63,7 +63,7 @@ def test_report_opens_offline_with_every_table_and_figure(demo_dir):
         assert requests == []
         assert browser.console_errors(d) == []
         for sel in ("table.matching", "table.cls", "table.segmental", "table.perception", "table.timing",
-                    "#tables-prototype", "#tables-unsupervised", "#executions", "#perception", "#timing"):
+                    "#tables-prototype", "#tables-unsupervised", "#executions", "#perception", "#timing", "#skills"):
             assert d.find_elements("css selector", sel), sel
         images = d.execute_script(
             "return Array.from(document.images).map(i => [i.className, i.complete && i.naturalWidth > 0]);")

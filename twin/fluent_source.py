@@ -4,7 +4,9 @@
 - ``recorded``: the recording's own camera (:mod:`ringseg.perception.recorded`);
 - ``twin``: the twin replays the recording, renders an RGB-D frame at each candidate changepoint,
   perception reads it;
-- ``truth``: the twin's true object poses at each candidate (no rendering, no perception).
+- ``truth``: the twin's true object poses at each candidate (no rendering, no perception);
+- ``kinematic``: atoms from the trace's own jaw and tool motion, no scene, no camera
+  (:mod:`ringseg.fluents.kinematic`; JIGSAWS too).
 
 A fluent source is a callable ``fluents_at(t) -> frozenset | None``; frames are made only when
 Algorithm 1 asks (spaced candidates and the trace's start). The PyBullet modules are imported only
@@ -23,12 +25,13 @@ from ringseg.core.errors import InputFileError, ParameterError
 from ringseg.core.model import ObjectPoses, Trace
 from ringseg.fluents.arms import arm_states_at
 from ringseg.fluents.compute import compute_fluents
+from ringseg.fluents.kinematic import KinematicFluents
 from ringseg.io.inputs import Inputs, scene_beside
 from ringseg.io.scene import Scene
 from ringseg.perception.fluents import perceive_fluents
 from ringseg.perception.memory import StaticMemory
 
-FRAMES = ("recorded", "twin", "truth", "none")
+FRAMES = ("recorded", "twin", "truth", "kinematic", "none")
 
 
 class TwinFluents:
@@ -61,6 +64,10 @@ class TwinFluents:
         if not replayed:
             raise InputFileError(where, "--frames twin/truth replay joints; no arm of the scene has joints in the recording")
         self.trace, self.scene, self.render, self.noise, self.seed, self.where = trace, scene, render, noise, seed, where
+        from twin.scene_fit import check_scene
+
+        #: the one-line scene check of this trace (None: its tools stay on the board, in the workspace)
+        self.scene_warning = check_scene(trace, scene)
         self.perceives = render
         self.memory = StaticMemory()
         self._result = None
@@ -107,42 +114,39 @@ class TwinFluents:
         return out
 
 
-def twin_sources(inputs: Inputs, *, render: bool) -> list[TwinFluents]:
-    """One :class:`TwinFluents` per trace of ``inputs``, in the scene beside each recording;
-    ``render`` True renders and perceives frames (``--frames twin``), False reads the truth (``truth``)."""
-    return [TwinFluents(t, scene_beside(n), render=render, where=n) for t, n in zip(inputs.traces, inputs.names)]
+def twin_sources(inputs: Inputs, *, render: bool, scene: str | Path | None = None) -> list[TwinFluents]:
+    """One :class:`TwinFluents` per trace of ``inputs``, in the scene beside each recording (or the
+    scene file ``scene``, ``--scene``); ``render`` True renders and perceives frames (``--frames
+    twin``), False reads the truth (``truth``)."""
+    return [TwinFluents(t, scene_beside(n, scene), render=render, where=n) for t, n in zip(inputs.traces, inputs.names)]
 
 
-def _check_frames(frames: str, kind: str) -> None:
+def fluent_source(trace: Trace, path: str | Path, frames: str, scene: str | Path | None = None,
+                  where: str | None = None) -> Callable | None:
+    """The fluent source for ``--frames`` ``frames`` of one trace read from ``path`` (its scene and
+    camera beside it, or the scene file ``scene``; ``where`` names it in errors, default ``path``):
+    what a task makes for the recording it holds (:mod:`ringseg.batch`). None for ``none``;
+    :class:`ParameterError` for an unknown name."""
     if frames not in FRAMES:
         raise ParameterError("--frames", f"expected one of {', '.join(FRAMES)}, got {frames!r}")
-    if frames != "none" and kind == "jigsaws":
-        raise ParameterError("--frames", "JIGSAWS has no scene: use --frames none")
-
-
-def fluent_source(trace: Trace, path: str | Path, frames: str, where: str | None = None) -> Callable | None:
-    """The fluent source for ``--frames`` ``frames`` of one trace read from ``path`` (its scene and
-    camera beside it; ``where`` names it in errors, default ``path``): what a worker makes for the
-    recording it holds (:mod:`ringseg.batch`). None for ``none``."""
-    _check_frames(frames, "recordings")
     if frames == "none":
         return None
+    if frames == "kinematic":
+        return KinematicFluents(trace)
     if frames == "recorded":
         from ringseg.perception.recorded import recorded_source
 
-        return recorded_source(trace, path)
-    return TwinFluents(trace, scene_beside(path), render=frames == "twin", where=where or str(path))
+        return recorded_source(trace, path, scene)
+    return TwinFluents(trace, scene_beside(path, scene), render=frames == "twin", where=where or str(path))
 
 
-def fluent_sources(inputs: Inputs, frames: str) -> list[Callable | None]:
+def fluent_sources(inputs: Inputs, frames: str, scene: str | Path | None = None) -> list[Callable | None]:
     """The fluent source of each trace of ``inputs`` for ``--frames`` ``frames`` (:data:`FRAMES`;
-    None per trace for ``none``). :class:`ParameterError` for an unknown name, or a frame source for
+    None per trace for ``none``), in the scene beside each recording or the scene file ``scene``
+    (:func:`fluent_source`). :class:`ParameterError` for an unknown name, or a frame source for
     JIGSAWS (no scene)."""
-    _check_frames(frames, inputs.kind)
-    if frames == "none":
-        return [None] * len(inputs.traces)
-    if frames == "recorded":
-        from ringseg.perception.recorded import recorded_sources
-
-        return recorded_sources(inputs)
-    return twin_sources(inputs, render=frames == "twin")
+    if frames not in FRAMES:
+        raise ParameterError("--frames", f"expected one of {', '.join(FRAMES)}, got {frames!r}")
+    if inputs.kind == "jigsaws" and frames not in ("none", "kinematic"):
+        raise ParameterError("--frames", "JIGSAWS has no scene: use --frames none")
+    return [fluent_source(t, n, frames, scene) for t, n in zip(inputs.traces, inputs.names)]

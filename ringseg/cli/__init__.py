@@ -22,10 +22,13 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "simulate": ("simulate", "make one labelled ring-transfer recording in the twin"),
     "dataset": ("dataset", "make the paper's Test A, B or C dataset in the twin"),
     "perceive": ("perceive", "perceive rings and pegs in RGB-D frames and compare with the twin's truth"),
+    "calibrate": ("calibrate", "solve each arm's board_from_rcm from jaw-tip touches of known scene points"),
     "identify": ("identify", "segment and classify the actions of recordings"),
     "evaluate": ("evaluate", "evaluate identification against true labels; print the paper's tables"),
     "skills": ("skills", "motion and action metrics per execution against a reference group; JIGSAWS validation"),
+    "watch": ("watch", "label actions online while a recording plays: one JSON line per segment as it is decided"),
     "view": ("view", "write a self-contained browser replay of a recording and its result"),
+    "clip": ("clip", "render video clips of a recording's identified actions in the twin"),
     "demo": ("demo", "the main job: make Test C in the twin, identify, evaluate, report"),
 }
 
@@ -62,16 +65,42 @@ def main(argv: Sequence[str] | None = None) -> int:
         args, extra = build_parser().parse_known_args(argv)
         if extra:  # named by the subcommand they were given to
             args._parser.error(f"unrecognized arguments: {' '.join(extra)}")
-        return int(args._run(args) or 0)
+        status = int(args._run(args) or 0)
+        flush_stdout()
+        return status
     except RingsegError as exc:
         if "args" in locals() and args.debug:
             raise
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt as exc:
-        print("error: interrupted" + (f" ({exc})" if isinstance(exc, Terminated) else ""), file=sys.stderr)
-        return exit_status(exc)
+        return interrupted(exc)
+    except OSError as exc:  # a write to stdout (a full disk, a closed pipe) or a file not written through the policy
+        if "args" in locals() and args.debug:
+            raise
+        print(f"error: {exc.filename or 'stdout'}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+
+
+def flush_stdout() -> None:
+    """Flush stdout now, so that a failed write (``ringseg info --json > /dev/full``) is an error of
+    the command rather than a message at exit. A reader that left (``| head``) is not an error."""
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:
+        sys.stdout = None  # type: ignore[assignment]  # nothing more to say, and nothing at exit
+
+
+def interrupted(exc: KeyboardInterrupt) -> int:
+    """Say ``error: interrupted`` in one line; the shell's status for ``exc`` (128 + the signal)."""
+    print("error: interrupted" + (f" ({exc})" if isinstance(exc, Terminated) else ""), file=sys.stderr)
+    return exit_status(exc)
 
 
 def entry() -> None:
-    sys.exit(main())
+    """The ``ringseg`` script: :func:`main`, and an interrupt before it runs is one line too."""
+    try:
+        status = main()
+    except KeyboardInterrupt as exc:
+        status = interrupted(exc)
+    sys.exit(status)

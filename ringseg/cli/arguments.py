@@ -49,3 +49,9 @@ def add_batch_arguments(p: argparse.ArgumentParser, ship: bool = True) -> None:
         g.add_argument("--ship", action="store_true",
                        help="with --scheduler: send each recording's bytes to its worker (default: workers "
                             "read the recordings' paths, which they must share)")
+
+
+def add_overwrite(p: argparse.ArgumentParser, what: str) -> None:
+    """The ``--overwrite`` flag of a command whose outputs are ``what`` (the rule is
+    :mod:`ringseg.core.output`'s: without it an existing output is refused)."""
+    p.add_argument("--overwrite", action="store_true", help=f"replace {what} if it exists")

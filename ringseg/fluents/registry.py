@@ -3,7 +3,8 @@ consumer asks of them: an atom's kind, arm and objects, its text form both ways,
 
 At import the registry holds the paper's seven kinds (:data:`ringseg.fluents.rules.PAPER_KINDS`) in the
 paper's f2 order: ``at_ring, at_peg, in_hand, on, closed_gripper, at_center``, then ``reachable``
-(not in f2). :func:`register` adds a kind after them (an f2 kind takes the next f2 column pair),
+(not in f2), then the kinematic ``holding`` and ``still`` (:mod:`ringseg.fluents.kinematic_rules`,
+not in f2). :func:`register` adds a kind after them (an f2 kind takes the next f2 column pair),
 :func:`unregister` removes one, :func:`registered` does both around a block. Two kinds may not share an
 atom layout or a text form (a layout is a kind's only if no other one can fit the same atom or text).
 """
@@ -16,14 +17,21 @@ from dataclasses import dataclass
 
 from ringseg.core.errors import ParameterError
 from ringseg.fluents.kind import AtomForm, FluentKind, arg_type, layouts_overlap
+from ringseg.fluents.kinematic_rules import KINEMATIC_KINDS
 from ringseg.fluents.rules import PAPER_KINDS
 
 _KINDS: dict[str, FluentKind] = {}
 _BY_ATOM: dict[tuple[str, int], list[tuple[FluentKind, AtomForm]]] = {}
 _BY_TEXT: dict[tuple[str, int], list[tuple[FluentKind, AtomForm]]] = {}
+#: Atoms matched so far (a recording has few distinct atoms, met at every changepoint); cleared when
+#: the registry changes.
+_MATCHED: dict[tuple, "AtomMatch"] = {}
+_SUBJECTS: dict[tuple, tuple[str, str]] = {}
 
 
 def _reindex() -> None:
+    _MATCHED.clear()
+    _SUBJECTS.clear()
     _BY_ATOM.clear()
     _BY_TEXT.clear()
     for k in _KINDS.values():
@@ -158,11 +166,24 @@ class AtomMatch:
 def match_atom(atom: tuple) -> AtomMatch:
     """The registered kind and form of ``atom`` (:class:`ParameterError` for an unknown atom)."""
     if isinstance(atom, tuple) and atom:
+        if (found := _MATCHED.get(atom)) is not None:
+            return found
         for kind, form in _BY_ATOM.get((atom[0], len(atom)), ()):
             values = form.match(atom)
             if values is not None:
-                return AtomMatch(kind, form, values)
+                _MATCHED[atom] = AtomMatch(kind, form, values)
+                return _MATCHED[atom]
     raise ParameterError("atom", f"unknown fluent atom {atom!r} (kinds: {', '.join(_KINDS)})")
+
+
+def atom_subject(atom: tuple) -> tuple[str, str]:
+    """(kind name, subject value) of ``atom``: what f2 counts (``FluentKind.subject``; "" when the
+    kind has none). Memoised with the matches."""
+    key = ("subject",) + atom
+    if (found := _SUBJECTS.get(key)) is None:
+        m = match_atom(atom)
+        found = _SUBJECTS[key] = (m.kind.name, m.values.get(m.kind.subject, ""))
+    return found
 
 
 def atom_kind(atom: tuple) -> str:
@@ -193,5 +214,5 @@ def atom_from_term(head: str, args: list[str]) -> tuple | None:
     return None
 
 
-for _kind in PAPER_KINDS:
+for _kind in PAPER_KINDS + KINEMATIC_KINDS:
     register(_kind)

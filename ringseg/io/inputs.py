@@ -7,9 +7,10 @@ scene beside each recording (:func:`scene_beside`).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from ringseg.core.errors import InputFileError, ParameterError, SceneError
 from ringseg.core.model import Trace
@@ -52,26 +53,26 @@ def input_kind(path: Path) -> str:
 @dataclass(frozen=True)
 class RecordingRef:
     """A recording of a dataset or given as a PATH, unread: its name (the path as given or as the
-    manifest makes it), its path and the labels file the manifest names (None: the sidecar)."""
+    manifest makes it), its path and the keyword arguments of :func:`read_recording` it is read with
+    (the labels file a manifest names; a table's read options)."""
 
     name: str
     path: Path
-    labels: Path | None = None
+    options: Mapping[str, Any] = field(default_factory=dict)
 
 
 #: The kinds whose recordings are read one by one (:func:`recording_refs`).
 RECORDING_KINDS = ("dataset", "recordings")
 
 
-def recording_refs(paths: Sequence[str | Path]) -> list[RecordingRef]:
-    """The recordings of PATHs of kind ``dataset`` (every recording of each manifest) or
-    ``recordings``, in order, without reading them."""
+def recording_refs(paths: Sequence[str | Path], read_options: Mapping[str, Any] | None = None) -> list[RecordingRef]:
+    """The recordings of PATHs of kind ``dataset`` (every recording of each manifest, with its
+    labels) or ``recordings`` (each read with ``read_options``), in order, without reading them."""
     paths = [Path(p) for p in paths]
     if inputs_kind(paths) == "dataset":
-        return [RecordingRef(str(rec["path"]), Path(rec["path"]),
-                             None if rec.get("labels") is None else Path(rec["labels"]))
+        return [RecordingRef(str(rec["path"]), Path(rec["path"]), {"labels": rec.get("labels")})
                 for folder in paths for rec in read_manifest(folder)]
-    return [RecordingRef(str(p), p) for p in paths]
+    return [RecordingRef(str(p), p, dict(read_options or {})) for p in paths]
 
 
 def dataset_name(paths: Sequence[str | Path], kind: str) -> str | None:
@@ -90,9 +91,11 @@ def inputs_kind(paths: Sequence[str | Path]) -> str:
     return next(iter(kinds.values()))
 
 
-def load_inputs(paths: Sequence[str | Path]) -> Inputs:
+def load_inputs(paths: Sequence[str | Path], read_options: Mapping[str, Any] | None = None) -> Inputs:
     """Read PATHs of one kind (several are one dataset): every recording of a dataset's manifest
-    (with its labels), every trial of a JIGSAWS task, each recording given, or the authors' folders."""
+    (with its labels), every trial of a JIGSAWS task, each recording given (with ``read_options``,
+    the keyword arguments of :func:`read_recording` such as a table's column map), or the authors'
+    folders."""
     paths = [Path(p) for p in paths]
     kind = inputs_kind(paths)
     if kind == "authors":
@@ -100,10 +103,10 @@ def load_inputs(paths: Sequence[str | Path]) -> Inputs:
     traces: list[Trace] = []
     names: list[str] = []
     if kind in RECORDING_KINDS:
-        for ref in recording_refs(paths):
-            traces.append(read_recording(ref.path, labels=ref.labels))
+        for ref in recording_refs(paths, read_options):
+            traces.append(read_recording(ref.path, **ref.options))
             names.append(ref.name)
-    elif kind == "jigsaws":
+    else:
         for folder in paths:
             trials = list(read_jigsaws(folder))
             traces.extend(trials)
@@ -111,9 +114,11 @@ def load_inputs(paths: Sequence[str | Path]) -> Inputs:
     return Inputs(kind, traces, names, paths, dataset_name(paths, kind))
 
 
-def scene_beside(path: str | Path) -> Scene:
-    """The scene a recording was made in (``run.scene.json`` beside it); :class:`SceneError` naming
-    that file when it is absent."""
+def scene_beside(path: str | Path, override: str | Path | None = None) -> Scene:
+    """The scene a recording was made in (``run.scene.json`` beside it, or the file ``override``,
+    ``--scene``); :class:`SceneError` naming that file when it is absent."""
+    if override is not None:
+        return load_scene(override)
     sp = scene_path_for(path)
     if not sp.is_file():
         raise SceneError(sp, "--frames twin/truth need the scene the recording was made in, beside it")
