@@ -16,6 +16,7 @@ Run: ``python benchmarks/bench_batch.py [--recordings 24] [--workers 2] [--frame
 from __future__ import annotations
 
 import argparse
+import contextlib
 import functools
 import json
 import os
@@ -48,6 +49,19 @@ def recordings(root: Path, n: int, workers: int) -> list[str]:
     return paths[:n]
 
 
+def children_cpu() -> float:
+    """CPU seconds (user + system) so far of this process's child processes that are alive (the
+    cluster's workers)."""
+    import psutil
+
+    total = 0.0
+    for child in psutil.Process().children(recursive=True):
+        with contextlib.suppress(psutil.Error):
+            t = child.cpu_times()
+            total += t.user + t.system
+    return total
+
+
 def run(paths: list[str], frames: str, workers: int, scheduler: str | None = None) -> tuple[bytes, float, batch.Batch]:
     """Segment and classify ``paths`` in this process (``workers`` 1) or on the cluster at
     ``scheduler``: result.json's bytes, wall seconds (reading, segmenting, gathering, classifying),
@@ -76,16 +90,23 @@ def main() -> int:
         root = args.keep or Path(tmp)
         paths = recordings(root, args.recordings, args.workers)
         load0 = os.getloadavg()
+        c0 = time.process_time()
         serial, t_serial, _ = run(paths, args.frames, 1)
+        cpu_serial = time.process_time() - c0
         t0 = time.perf_counter()
         with batch.local_cluster(args.workers) as client:  # fresh workers: their peak memory is this run's
             t_start = time.perf_counter() - t0
+            c0, w0 = time.process_time(), children_cpu()
             parallel, t_parallel, done = run(paths, args.frames, args.workers, client.scheduler.address)
+            cpu_here, cpu_workers = time.process_time() - c0, children_cpu() - w0
         load1 = os.getloadavg()
     print(f"{len(paths)} recordings (Test A seeds {SEEDS[0]}-{SEEDS[-1]}), frames {args.frames}")
     print(f"in this process: {t_serial:7.1f} s")
     print(f"{done.workers} workers:     {t_parallel:7.1f} s   speed-up {t_serial / t_parallel:.2f}x "
           f"(cluster start-up {t_start:.1f} s before, not counted; {t_serial / (t_parallel + t_start):.2f}x with it)")
+    print(f"CPU seconds: in this process {cpu_serial:.1f}; with workers {cpu_workers:.1f} in the workers "
+          f"and {cpu_here:.1f} here (gathering, classifying, the scheduler); on {args.workers} idle cores that "
+          f"would be a speed-up of about {cpu_serial / (cpu_workers / args.workers + cpu_here):.2f}x")
     print(f"result.json identical: {serial == parallel}")
     print(f"load average (1, 5, 15 min) before {load0[0]:.1f} {load0[1]:.1f} {load0[2]:.1f}, "
           f"after {load1[0]:.1f} {load1[1]:.1f} {load1[2]:.1f} on {os.cpu_count()} cores")
