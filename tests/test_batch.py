@@ -126,21 +126,24 @@ def test_a_local_cluster_of_its_own_gives_the_same_bytes(dataset, serial, tmp_pa
 
 
 def _stamp(item: int, folder: str) -> int:
-    """A task that records which process ran it and when (start, end)."""
+    """A task that records which process ran it, when (start, end) and its malloc trim setting."""
     t0 = time.time()
     time.sleep(0.4)
-    (Path(folder) / f"{item}.json").write_text(json.dumps([os.getpid(), t0, time.time()]))
+    (Path(folder) / f"{item}.json").write_text(json.dumps([os.getpid(), t0, time.time(),
+                                                            os.environ.get("MALLOC_TRIM_THRESHOLD_")]))
     return item * item
 
 
-def test_each_worker_holds_one_item_at_a_time(tmp_path):
+def test_each_worker_holds_one_item_at_a_time_and_allocates_as_this_process(tmp_path, monkeypatch):
+    monkeypatch.delenv("MALLOC_TRIM_THRESHOLD_", raising=False)
     done = batch.run_each(functools.partial(_stamp, folder=str(tmp_path)), list(range(6)), [str(i) for i in range(6)],
                           workers=2)
     assert done.results == [i * i for i in range(6)] and not done.failures and done.workers == 2
     runs: dict[int, list] = {}
     for f in tmp_path.glob("*.json"):
-        pid, t0, t1 = json.loads(f.read_text())
+        pid, t0, t1, trim = json.loads(f.read_text())
         runs.setdefault(pid, []).append((t0, t1))
+        assert trim is None  # glibc's adaptive mmap threshold, as in this process
     assert len(runs) == 2 and len(done.peak_mb) == 2  # both workers worked
     for spans in runs.values():
         spans.sort()

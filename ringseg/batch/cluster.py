@@ -113,16 +113,29 @@ def _in_process(fn: Callable[[Any], Any], items: Sequence[Any], names: Sequence[
     return Batch(results, failures, {"local": peak_memory_mb()}, 0)
 
 
+#: Dask settings of :func:`local_cluster` (see there).
+_CLUSTER_CONFIG = {"distributed.scheduler.worker-saturation": 1.0,
+                   "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+                   "distributed.worker.profile.enabled": False}
+
+
 @contextlib.contextmanager
 def local_cluster(n: int) -> Iterator[Any]:
     """A new local Dask cluster of ``n`` single-threaded worker processes listening on 127.0.0.1
     only (its HTTP server on a free port), each sent one task at a time (worker saturation 1), and
     a client of it; both closed on the way out, Ctrl-C included, with every process they started.
-    Yields the client (its ``scheduler.address`` is the cluster's ``--scheduler``)."""
+    Yields the client (its ``scheduler.address`` is the cluster's ``--scheduler``).
+
+    The workers run a task as this process would: without Dask's ``MALLOC_TRIM_THRESHOLD_``, which
+    turns off glibc's adaptive mmap threshold so that every large numpy temporary (rendered frames,
+    signals) is a fresh mapping (3 to 7 times the page faults and about 15 % more CPU per recording
+    with twin frames), and without the statistical profiler that samples
+    each worker every 10 ms for a dashboard nobody reads here. BLAS stays single-threaded in them
+    (Dask's default), one worker per core."""
     import dask
     from distributed import Client, LocalCluster
 
-    with dask.config.set({"distributed.scheduler.worker-saturation": 1.0}), \
+    with dask.config.set(_CLUSTER_CONFIG), \
             LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
                          dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR) as cluster, \
             Client(cluster, set_as_default=False) as client:
