@@ -115,14 +115,18 @@ def test_ship_needs_a_scheduler(dataset, tmp_path, capsys):
     assert "error: --ship: " in capsys.readouterr().err and not out.exists()
 
 
-def test_a_local_cluster_of_its_own_gives_the_same_bytes(dataset, serial, tmp_path, monkeypatch):
+def test_a_local_cluster_of_its_own_gives_the_same_bytes_and_says_nothing(dataset, serial, tmp_path, monkeypatch,
+                                                                           capfd):
     started = []
     own = batch.cluster.local_cluster
     monkeypatch.setattr(batch.cluster, "local_cluster", lambda n: started.append(n) or own(n))
     out = tmp_path / "result.json"
+    capfd.readouterr()
     assert main(["identify", str(dataset), "--frames", "truth", "--out", str(out), "--workers", "2"]) == 0
     assert started == [2]
     assert out.read_bytes() == serial["identify"].read_bytes()
+    time.sleep(1.0)  # a closing worker's last words, if any, reach the shared stderr
+    assert capfd.readouterr().err == ""  # the workers' and the scheduler's logs included
 
 
 def _stamp(item: int, folder: str) -> int:
@@ -161,6 +165,16 @@ def _alive(pid: int) -> bool:
         return False
 
 
+def _replays(process) -> bool:
+    """Whether ``process`` (psutil) has loaded PyBullet: a worker at work on a twin recording."""
+    import psutil
+
+    try:
+        return any("pybullet" in m.path for m in process.memory_maps())
+    except psutil.Error:
+        return False
+
+
 def test_ctrl_c_stops_the_cluster_and_its_processes(dataset, tmp_path):
     import psutil
 
@@ -172,14 +186,13 @@ def test_ctrl_c_stops_the_cluster_and_its_processes(dataset, tmp_path):
     try:
         pids: set[int] = set()
         deadline = time.monotonic() + 180
-        while time.monotonic() < deadline and proc.poll() is None:  # until both workers run
+        while time.monotonic() < deadline and proc.poll() is None:  # until a worker replays in the twin
             kids = psutil.Process(proc.pid).children(recursive=True)
             pids |= {k.pid for k in kids}
-            if sum("spawn" in " ".join(k.cmdline()) for k in kids) >= 2:
+            if len(pids) >= 2 and any(_replays(k) for k in kids):
                 break
             time.sleep(0.3)
         assert proc.poll() is None and len(pids) >= 2, "the cluster did not start in time"
-        time.sleep(3.0)  # the workers are at work
         pids |= {k.pid for k in psutil.Process(proc.pid).children(recursive=True)}
         os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C: the terminal signals the whole foreground group
         _, err = proc.communicate(timeout=90)
@@ -188,7 +201,7 @@ def test_ctrl_c_stops_the_cluster_and_its_processes(dataset, tmp_path):
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
     assert proc.returncode == 130, err.decode()
-    assert b"error: interrupted" in err
+    assert b"error: interrupted" in err and b"Traceback" not in err, err.decode()
     assert not out.exists()
     deadline = time.monotonic() + 30
     while time.monotonic() < deadline and any(_alive(p) for p in pids):

@@ -123,7 +123,8 @@ _CLUSTER_CONFIG = {"distributed.scheduler.worker-saturation": 1.0,
 def local_cluster(n: int) -> Iterator[Any]:
     """A new local Dask cluster of ``n`` single-threaded worker processes listening on 127.0.0.1
     only (its HTTP server on a free port), each sent one task at a time (worker saturation 1), and
-    a client of it; both closed on the way out, Ctrl-C included, with every process they started.
+    a client of it; both closed on the way out, Ctrl-C included, with every process they started,
+    and silent but for a crash (a worker's lost heartbeat while the cluster closes is no error).
     Yields the client (its ``scheduler.address`` is the cluster's ``--scheduler``).
 
     The workers run a task as this process would: without Dask's ``MALLOC_TRIM_THRESHOLD_``, which
@@ -137,7 +138,7 @@ def local_cluster(n: int) -> Iterator[Any]:
 
     with dask.config.set(_CLUSTER_CONFIG), \
             LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                         dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR) as cluster, \
+                         dashboard_address="127.0.0.1:0", silence_logs=logging.CRITICAL) as cluster, \
             Client(cluster, set_as_default=False) as client:
         yield client
 
