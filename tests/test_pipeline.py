@@ -306,7 +306,9 @@ def _identification_options(capsys, monkeypatch, command: str) -> dict[str, str]
         else:
             current = None
     inputs = ("--columns", "--rate", "--label-map", "--scene")  # where and how the inputs are read, not identification
-    return {k: v for k, v in entries.items() if k not in ("-h", "--debug", "--out", "--json", "--overwrite", *inputs)}
+    batch = ("--workers", "--scheduler", "--ship")  # how many recordings are run, not identification
+    return {k: v for k, v in entries.items()
+            if k not in ("-h", "--debug", "--out", "--json", "--overwrite", *inputs, *batch)}
 
 
 def test_identify_help_shows_few_options_each_with_its_default(capsys, monkeypatch):

@@ -25,7 +25,7 @@ from ringseg.core.errors import InputFileError, ParameterError
 from ringseg.core.model import ObjectPoses, Trace
 from ringseg.fluents.arms import arm_states_at
 from ringseg.fluents.compute import compute_fluents
-from ringseg.fluents.kinematic import kinematic_sources
+from ringseg.fluents.kinematic import KinematicFluents
 from ringseg.io.inputs import Inputs, scene_beside
 from ringseg.io.scene import Scene
 from ringseg.perception.fluents import perceive_fluents
@@ -122,20 +122,32 @@ def twin_sources(inputs: Inputs, *, render: bool, scene: str | Path | None = Non
     return [TwinFluents(t, scene_beside(n, scene), render=render, where=n) for t, n in zip(inputs.traces, inputs.names)]
 
 
-def fluent_sources(inputs: Inputs, frames: str, scene: str | Path | None = None) -> list[Callable | None]:
-    """The fluent source of each trace of ``inputs`` for ``--frames`` ``frames`` (:data:`FRAMES`;
-    None per trace for ``none``), in the scene beside each recording or the scene file ``scene``. :class:`ParameterError` for an unknown name, or a frame source for
-    JIGSAWS (no scene)."""
+def fluent_source(trace: Trace, path: str | Path, frames: str, scene: str | Path | None = None,
+                  where: str | None = None) -> Callable | None:
+    """The fluent source for ``--frames`` ``frames`` of one trace read from ``path`` (its scene and
+    camera beside it, or the scene file ``scene``; ``where`` names it in errors, default ``path``):
+    what a task makes for the recording it holds (:mod:`ringseg.batch`). None for ``none``;
+    :class:`ParameterError` for an unknown name."""
     if frames not in FRAMES:
         raise ParameterError("--frames", f"expected one of {', '.join(FRAMES)}, got {frames!r}")
     if frames == "none":
-        return [None] * len(inputs.traces)
+        return None
     if frames == "kinematic":
-        return kinematic_sources(inputs.traces)
-    if inputs.kind == "jigsaws":
-        raise ParameterError("--frames", "JIGSAWS has no scene: use --frames none")
+        return KinematicFluents(trace)
     if frames == "recorded":
-        from ringseg.perception.recorded import recorded_sources
+        from ringseg.perception.recorded import recorded_source
 
-        return recorded_sources(inputs, scene)
-    return twin_sources(inputs, render=frames == "twin", scene=scene)
+        return recorded_source(trace, path, scene)
+    return TwinFluents(trace, scene_beside(path, scene), render=frames == "twin", where=where or str(path))
+
+
+def fluent_sources(inputs: Inputs, frames: str, scene: str | Path | None = None) -> list[Callable | None]:
+    """The fluent source of each trace of ``inputs`` for ``--frames`` ``frames`` (:data:`FRAMES`;
+    None per trace for ``none``), in the scene beside each recording or the scene file ``scene``
+    (:func:`fluent_source`). :class:`ParameterError` for an unknown name, or a frame source for
+    JIGSAWS (no scene)."""
+    if frames not in FRAMES:
+        raise ParameterError("--frames", f"expected one of {', '.join(FRAMES)}, got {frames!r}")
+    if inputs.kind == "jigsaws" and frames not in ("none", "kinematic"):
+        raise ParameterError("--frames", "JIGSAWS has no scene: use --frames none")
+    return [fluent_source(t, n, frames, scene) for t, n in zip(inputs.traces, inputs.names)]

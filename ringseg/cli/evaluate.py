@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ringseg.cli.arguments import add_overwrite
+from ringseg.cli.arguments import add_batch_arguments, add_overwrite
 from ringseg.cli.identify import add_identification_arguments, params_from_args, run_identification
 from ringseg.cli.options import add_table_arguments, read_options
 
@@ -24,9 +24,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--plot", default=None, metavar="PNG",
                    help="also write a figure: F1 and matching per action beside the paper's")
     add_overwrite(p, "--json and --plot")
+    add_batch_arguments(p)
 
 
 def run(args: argparse.Namespace) -> int:
+    from ringseg.batch import report
+    from ringseg.cli.tasks import NO_TRUTH, identify_recordings
     from ringseg.core.atomic import write_json
     from ringseg.core.errors import ParameterError
     from ringseg.core.output import check_output_file
@@ -35,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
     from ringseg.evaluation.tables import PAPER_TESTS, plot_results, print_tables
     from ringseg.identify.pipeline import class_list, identify_authors
     from ringseg.io.authors import read_authors_segments
-    from ringseg.io.inputs import input_kind, load_inputs
+    from ringseg.io.inputs import RECORDING_KINDS, dataset_name, input_kind, load_inputs
     from ringseg.io.sidecar import require_labels, with_sidecars
     from ringseg.perception.fluents import frames_note
     from twin.fluent_source import fluent_sources
@@ -49,28 +52,36 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError("--tolerance", f"expected a positive number of seconds, got {args.tolerance}")
     kind = input_kind(Path(args.paths[0]))
     params = params_from_args(args, kind)  # checked before the inputs are read
-    inputs = load_inputs(args.paths, read_options(args))
-    for trace in inputs.traces:  # the true labels are needed: a bad sidecar is named
-        require_labels(trace)
-    sources = fluent_sources(inputs, args.frames, args.scene)
     notes: list[str] = []
-    if inputs.kind == "authors":
-        ident = identify_authors([read_authors_segments(f) for f in inputs.folders], params)
+    done, name = None, dataset_name(args.paths, kind)
+    if kind in RECORDING_KINDS:  # one task per recording (ringseg.batch); the true labels are needed
+        run_ = identify_recordings(args, args.paths, params, labels=True, need_truth=True)
+        done, sources = run_.batch, run_.sources
+        if run_.identification is None:
+            return report(done)
+        ident, notes = run_.identification, run_.notes
     else:
-        if inputs.kind == "jigsaws":  # its own vocabulary of gestures
-            labels = [s.action for t in inputs.traces for s in (t.segments or ())]
-            params = params_from_args(args, kind, n_classes=len(class_list(labels)))
-        unlabelled = [n for t, n in zip(inputs.traces, inputs.names) if not t.segments]
-        if len(unlabelled) == len(inputs.traces):
-            raise ParameterError(unlabelled[0], "evaluation needs true labels (a .labels.json beside each "
-                                 "recording, or the dataset's transcriptions); none were found")
-        bar = iter(progress(range(len(inputs.traces)), "identify", total=len(inputs.traces)))
-        ident, _, notes = run_identification(args, inputs, params, sources, lambda i: next(bar, None))
+        inputs = load_inputs(args.paths, read_options(args))
+        for trace in inputs.traces:  # the true labels are needed: a bad sidecar is named
+            require_labels(trace)
+        sources = fluent_sources(inputs, args.frames, args.scene)
+        if inputs.kind == "authors":
+            name = inputs.dataset_name
+            ident = identify_authors([read_authors_segments(f) for f in inputs.folders], params)
+        else:
+            if inputs.kind == "jigsaws":  # its own vocabulary of gestures
+                labels = [s.action for t in inputs.traces for s in (t.segments or ())]
+                params = params_from_args(args, kind, n_classes=len(class_list(labels)))
+            unlabelled = [n for t, n in zip(inputs.traces, inputs.names) if not t.segments]
+            if len(unlabelled) == len(inputs.traces):
+                raise ParameterError(unlabelled[0], NO_TRUTH)
+            bar = iter(progress(range(len(inputs.traces)), "identify", total=len(inputs.traces)))
+            ident, _, notes = run_identification(args, inputs, params, sources, lambda i: next(bar, None))
     result = order_keys(evaluate(ident, args.tolerance))
     result["frames"] = args.frames
     write_json(args.json, result)
-    paper = args.paper if args.paper is not None else (inputs.dataset_name if inputs.dataset_name in PAPER_TESTS else None)
-    if inputs.kind == "jigsaws" and args.paper is None:
+    paper = args.paper if args.paper is not None else (name if name in PAPER_TESTS else None)
+    if kind == "jigsaws" and args.paper is None:
         paper = None
     print(print_tables(result, None if paper == "none" else paper), end="")
     for note in notes:
@@ -81,4 +92,4 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         plot_results(result, args.plot, None if paper == "none" else paper)
         print(f"figure: {args.plot}")
-    return 0
+    return 0 if done is None else report(done)

@@ -6,8 +6,8 @@ import argparse
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ringseg.cli.arguments import add_overwrite
-from ringseg.cli.options import add_table_arguments, read_options
+from ringseg.cli.arguments import add_batch_arguments, add_overwrite
+from ringseg.cli.options import add_table_arguments
 from ringseg.core.errors import ParameterError
 
 if TYPE_CHECKING:
@@ -109,7 +109,8 @@ def run_identification(args: argparse.Namespace, inputs, params: IdentifyParams,
     from twin.fluent_source import fluent_sources
 
     _, ref_path = reference_option(args.reference)
-    params, note = choose_mode(params, args.mode is not None, inputs.traces, ref_path is not None)
+    params, note = choose_mode(params, args.mode is not None, any(t.segments for t in inputs.traces),
+                              ref_path is not None)
     notes = [note] if note else []
     notes += [f"{w} ({name})" for s, name in zip(sources, inputs.names) if (w := getattr(s, "scene_warning", None))]
     if ref_path is None:
@@ -128,35 +129,49 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", required=True, help="result.json to write")
     add_overwrite(p, "--out")
     add_table_arguments(p)
+    add_batch_arguments(p)
 
 
 def run(args: argparse.Namespace) -> int:
+    from ringseg.batch import report
+    from ringseg.cli.tasks import identify_recordings
     from ringseg.core.atomic import write_json
     from ringseg.core.output import check_output_file
     from ringseg.core.progress import progress
     from ringseg.identify.pipeline import executions, identify_authors
     from ringseg.io.authors import read_authors_segments
-    from ringseg.io.inputs import input_kind, load_inputs
+    from ringseg.io.inputs import RECORDING_KINDS, input_kind, load_inputs
     from ringseg.io.result import result_json
     from ringseg.io.sidecar import require_labels, with_sidecars
     from ringseg.perception.fluents import frames_note
     from twin.fluent_source import fluent_sources
 
     check_output_file(args.out, inputs=with_sidecars(args.recordings), overwrite=args.overwrite)
-    params = params_from_args(args, input_kind(Path(args.recordings[0])))  # checked before the inputs are read
-    inputs = load_inputs(args.recordings, read_options(args))
-    if args.mode != "unsupervised":  # prototype seeds are read from the labels: a bad sidecar is named
-        for trace in inputs.traces:
-            require_labels(trace)
-    sources = fluent_sources(inputs, args.frames, args.scene)
+    kind = input_kind(Path(args.recordings[0]))
+    params = params_from_args(args, kind)  # checked before the inputs are read
     notes: list[str] = []
     ref_names: list[str] = []
-    if inputs.kind == "authors":
-        ident = identify_authors([read_authors_segments(f) for f in inputs.folders], params)
-    else:
-        bar = iter(progress(range(len(inputs.traces)), "identify", total=len(inputs.traces)))
-        ident, ref_names, notes = run_identification(args, inputs, params, sources, lambda i: next(bar, None))
+    done = None
+    if kind in RECORDING_KINDS:  # one task per recording (ringseg.batch)
+        # prototype seeds are read from the labels: a bad sidecar is named
+        run_ = identify_recordings(args, args.recordings, params, labels=args.mode != "unsupervised")
+        done, sources = run_.batch, run_.sources
+        if run_.identification is None:
+            return report(done)
+        ident, ref_names, notes = run_.identification, run_.reference_names, run_.notes
         params = ident.params
+    else:
+        inputs = load_inputs(args.recordings)
+        if args.mode != "unsupervised":
+            for trace in inputs.traces:
+                require_labels(trace)
+        sources = fluent_sources(inputs, args.frames, args.scene)
+        if inputs.kind == "authors":
+            ident = identify_authors([read_authors_segments(f) for f in inputs.folders], params)
+        else:
+            bar = iter(progress(range(len(inputs.traces)), "identify", total=len(inputs.traces)))
+            ident, ref_names, notes = run_identification(args, inputs, params, sources, lambda i: next(bar, None))
+            params = ident.params
     out = result_json(ident, args.frames, ref_names)
     write_json(args.out, out)
     n = len(out["segments"])
@@ -170,4 +185,4 @@ def run(args: argparse.Namespace) -> int:
         print("note: " + out["labels_used"])
     if (note := frames_note(sources)) is not None:
         print(note)
-    return 0
+    return 0 if done is None else report(done)

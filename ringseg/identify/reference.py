@@ -21,13 +21,19 @@ NO_LABELS_NOTE = ("no labels and no --reference: identifying without labels (mod
                   "give --reference PATH (a labelled recording, a dataset folder or a result.json) for prototype seeds")
 
 
-def choose_mode(params: IdentifyParams, mode_given: bool, traces: Sequence[Trace],
+def choose_mode(params: IdentifyParams, mode_given: bool, labelled: bool,
                 has_reference: bool) -> tuple[IdentifyParams, str | None]:
     """``params`` with the mode that can run, and a one-line note when it differs from the one given: prototype mode
-    not asked for explicitly (``mode_given`` False), no reference and no trace labelled -> unsupervised."""
-    if mode_given or has_reference or params.mode != "prototype" or any(t.segments for t in traces):
+    not asked for explicitly (``mode_given`` False), no reference and no input ``labelled`` -> unsupervised."""
+    if mode_given or has_reference or params.mode != "prototype" or labelled:
         return params, None
     return replace(params, mode="unsupervised"), NO_LABELS_NOTE
+
+
+def reference_params(params: IdentifyParams) -> IdentifyParams:
+    """``params`` for recordings classified after a labelled reference: prototype mode, the first
+    execution (the reference's) giving the seeds."""
+    return replace(params, mode="prototype", reference=0)
 
 
 def identify_with_reference(reference: Sequence[Trace], reference_sources: Sequence[FluentSource | None],
@@ -38,6 +44,5 @@ def identify_with_reference(reference: Sequence[Trace], reference_sources: Seque
     """Identify ``traces`` (one fluent source each) in prototype mode with seeds from ``reference``
     (labelled traces, the first the reference execution), all classified together. The result's
     traces are the reference's first, then ``traces``."""
-    params = replace(params, mode="prototype", reference=0)
-    return identify(list(reference) + list(traces), list(reference_sources) + list(sources), params,
+    return identify(list(reference) + list(traces), list(reference_sources) + list(sources), reference_params(params),
                     list(reference_names) + list(names), on_trace=on_trace)
