@@ -8,8 +8,10 @@ Two estimators, both with ``fit(distances, ...)`` and learned attributes ending 
   every segment goes to its nearest seed; each class's retrieved list is its members sorted by
   distance to the seed, at most ``k`` long (k = occurrences of the most frequent action).
 - :class:`UnsupervisedClassifier` — no labels at all: k-medoids (:func:`pam`) of all segments on
-  the [f2, f3] or the mixed distance; each group's prototype is its medoid. Groups get names only at
-  evaluation (:func:`match_clusters`, the best one-to-one matching to the true actions).
+  the [f2, f3] or the mixed distance; each group's prototype is its medoid. The six [f2, f3] groups
+  of ring transfer are then relabelled with the task's grammar as a prior on their sequence
+  (:mod:`ringseg.identify.grammar`). Groups get names only at evaluation (:func:`match_clusters`,
+  the best one-to-one matching to the true actions).
 
 Short segments are compared on [f2, f3] only, long ones on [f1, f2, f3] (the paper's best
 setting); which segments are short is decided from their durations without labels
@@ -24,8 +26,9 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from ringseg.core.errors import ParameterError
-from ringseg.core.model import SHORT_ACTIONS
+from ringseg.core.model import ACTIONS, SHORT_ACTIONS
 from ringseg.identify.distance import Distances
+from ringseg.identify.grammar import grammar_decode
 
 
 def split_short(durations: np.ndarray, method: str | float = "otsu", still: np.ndarray | None = None) -> np.ndarray:
@@ -201,27 +204,37 @@ def pam(D: np.ndarray, k: int, max_swaps: int = 200) -> np.ndarray:
 
 #: The distances :class:`UnsupervisedClassifier` groups segments on.
 GROUP_DISTANCES: tuple[str, ...] = ("boolean", "mixed")
+#: Unsupervised mode's prior on the sequence of groups (:mod:`ringseg.identify.grammar`), or none.
+GRAMMARS: tuple[str, ...] = ("viterbi", "off")
 
 
 class UnsupervisedClassifier:
     """k-medoids (:func:`pam`) of all segments on a precomputed distance, medoids as prototypes; no labels.
+
+    With ``grammar="viterbi"`` and six [f2, f3] groups, the groups are relabelled by
+    :func:`ringseg.identify.grammar.grammar_decode` (the ring-transfer grammar as a prior on each
+    timeline's sequence of groups); a segment's distance is then its emission cost under its group.
 
     Args:
         n_clusters_long, n_clusters_short: the groups are ``n_clusters_long + n_clusters_short``
             (ring transfer: 3 + 3, long and short actions).
         features: ``"f1f2f3"`` or ``"f1"`` (baseline: grouped on f1).
         distance: ``"boolean"`` (default: [f2, f3]) or ``"mixed"``, the distance ``"f1f2f3"`` groups on.
+        grammar: ``"viterbi"`` or ``"off"`` (:data:`GRAMMARS`).
     """
 
     def __init__(self, n_clusters_long: int = 3, n_clusters_short: int = 3, features: str = "f1f2f3",
-                 distance: str = "boolean"):
+                 distance: str = "boolean", grammar: str = "off"):
         self.n_clusters_long = n_clusters_long
         self.n_clusters_short = n_clusters_short
         self.features = features
         self.distance = distance
+        self.grammar = grammar
 
-    def fit(self, distances: Distances) -> "UnsupervisedClassifier":
-        """Group the N segments."""
+    def fit(self, distances: Distances, booleans: np.ndarray | None = None,
+            sequences: Sequence[int] | None = None) -> "UnsupervisedClassifier":
+        """Group the N segments. The grammar prior needs ``booleans``, (N, B) their [f2, f3], and
+        ``sequences``, (N,) the timeline each is on (one timeline's segments consecutive, in time order)."""
         n = len(distances.euclidean)
         if self.n_clusters_long < 1 or self.n_clusters_short < 0:
             raise ParameterError("n_clusters", "expected at least one long cluster and >= 0 short ones")
@@ -239,11 +252,23 @@ class UnsupervisedClassifier:
             labels[members] = g
             dist[members] = D[members, m]
             medoids[g] = int(m)
+        if self._grammar_applies(labels, booleans, sequences):
+            labels, dist = grammar_decode(np.asarray(booleans, dtype=bool), labels, np.asarray(sequences))
+            medoids = {g: int(np.flatnonzero(labels == g)[np.argmin(dist[labels == g])]) for g in np.unique(labels)}
         self.labels_ = labels
         self.distance_ = dist
         self.medoids_ = medoids
         self.ranking_ = _rankings(labels, dist, None)
         return self
+
+    def _grammar_applies(self, labels: np.ndarray, booleans: np.ndarray | None,
+                         sequences: Sequence[int] | None) -> bool:
+        """The grammar prior names ring transfer's six actions (3 long + 3 short groups; not another
+        task's vocabulary), from the [f2, f3] groups."""
+        if self.grammar == "off" or booleans is None or sequences is None or self.features == "f1" \
+                or self.distance != "boolean" or (self.n_clusters_long, self.n_clusters_short) != (3, 3):
+            return False
+        return len(np.unique(labels)) == len(ACTIONS)
 
 
 def match_clusters(clusters: np.ndarray, truth: Sequence[str]) -> dict[int, str]:

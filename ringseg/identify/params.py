@@ -7,7 +7,7 @@ from dataclasses import asdict, dataclass, field, fields, replace
 from typing import Any
 
 from ringseg.core.errors import ParameterError
-from ringseg.identify.classify import GROUP_DISTANCES
+from ringseg.identify.classify import GRAMMARS, GROUP_DISTANCES
 from ringseg.identify.features import FeatureParams
 from ringseg.identify.segmentation import SegmentationParams, check_choice
 
@@ -63,6 +63,9 @@ class IdentifyParams:
         n_clusters_long, n_clusters_short: unsupervised mode groups all segments into their sum
             (ring transfer: 3 + 3), see :class:`ringseg.identify.classify.UnsupervisedClassifier`.
         group_distance: ``"boolean"`` ([f2, f3], default) or ``"mixed"``, unsupervised mode's distance.
+        grammar: ``"viterbi"`` (default): unsupervised mode relabels the six [f2, f3] groups with the
+            ring-transfer grammar as a prior on their sequence (:mod:`ringseg.identify.grammar`);
+            ``"off"``: the groups as k-medoids gives them.
         k: the retrieved-list length (None: the occurrences of the most frequent true action,
             known at evaluation time).
     """
@@ -76,6 +79,7 @@ class IdentifyParams:
     n_clusters_long: int = 3
     n_clusters_short: int = 3
     group_distance: str = "boolean"
+    grammar: str = "viterbi"
     k: int | None = None
 
     @classmethod
@@ -134,6 +138,7 @@ class IdentifyParams:
             raise ParameterError("split", f"expected {', '.join(SPLITS)} or a duration > 0 s, got {self.split}")
         check_choice("seeds", self.seeds, SEED_CHOICES)
         check_choice("group_distance", self.group_distance, GROUP_DISTANCES)
+        check_choice("grammar", self.grammar, GRAMMARS)
         if self.reference < 0:
             raise ParameterError("reference", f"expected an execution index >= 0, got {self.reference}")
 

@@ -187,12 +187,14 @@ def _natural(name: str) -> tuple:
 
 
 def classify(features: SegmentFeatures, distances: Distances, short: np.ndarray, params: IdentifyParams,
-             kind: str, truth: Sequence[str | None], execution: Sequence[int], classes: Sequence[str]) -> Classification:
+             kind: str, truth: Sequence[str | None], execution: Sequence[int], classes: Sequence[str],
+             sequences: Sequence[int] | None = None) -> Classification:
     """One classification (``kind``: ``"f1f2f3"`` ours or ``"f1"`` baseline) in ``params.mode``.
 
     ``truth`` is read only for the seeds (prototype mode: see :func:`ringseg.identify.classify.reference_seeds`;
     the reference execution's labels, a fallback's when the reference lacks an action) and, in
     unsupervised mode, to name the groups (where it is None the group keeps ``group<id>``).
+    ``sequences``: (N,) the track each segment is on (the timelines of the grammar prior).
     """
     if params.mode == "prototype":
         ref = [lab if e == params.reference else None for lab, e in zip(truth, execution)]
@@ -207,8 +209,9 @@ def classify(features: SegmentFeatures, distances: Distances, short: np.ndarray,
                                   split_by="seed" if params.split in ("seed", "auto") else "segment")
         clf.fit(distances, short, seeds)
         return Classification(list(clf.labels_), clf.distance_, dict(clf.ranking_), seeds=seeds)
-    clf_u = UnsupervisedClassifier(params.n_clusters_long, params.n_clusters_short, kind, params.group_distance)
-    clf_u.fit(distances)
+    clf_u = UnsupervisedClassifier(params.n_clusters_long, params.n_clusters_short, kind, params.group_distance,
+                                   params.grammar)
+    clf_u.fit(distances, features.booleans, sequences)
     groups = clf_u.labels_.tolist()
     known = [(g, t) for g, t in zip(groups, truth) if t is not None]
     names = match_clusters(np.array([g for g, _ in known]), [t for _, t in known]) if known else {}
@@ -260,7 +263,8 @@ def _classify_all(params: IdentifyParams, traces: list, feats: SegmentFeatures, 
     dist = compute_distances(feats)
     short = split_segments(feats, params.split)
     classes = class_list(truth)
-    ours = classify(feats, dist, short, params, "f1f2f3", truth, execution, classes)
+    sequences = [i for i, t in enumerate(traces) for _ in t.bounds]
+    ours = classify(feats, dist, short, params, "f1f2f3", truth, execution, classes, sequences)
     seconds = _time.perf_counter() - t0  # ours only: the baseline is not part of identification
     base = classify(feats, dist, short, params, "f1", truth, execution, classes)
     return Identification(params, traces, feats, dist, short, ours, base, truth, classes, seconds)
