@@ -7,8 +7,10 @@ Makes N standard executions in the twin (seeded), then:
 2. the whole pipeline once with ``--frames twin`` sources (replay + render + perception at each
    candidate), reporting the time per trace and where it went.
 
-Run: ``python benchmarks/bench_identify.py [--traces 6] [--repeat 7] [--no-twin]``. Prints figures
-and the ratio to the paper's 450 ms per trace.
+Run: ``python benchmarks/bench_identify.py [--traces 6] [--repeat 7] [--no-twin] [--mode unsupervised]``.
+Prints figures and the ratio to the paper's 450 ms per trace. In unsupervised mode the same traces are
+also identified without the grammar prior (``grammar="off"``), alternating with the default in each
+repeat, as the baseline of the same run.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -31,7 +34,6 @@ from twin.scenarios import make_scenario  # noqa: E402
 
 OPERATORS = ("novice", "intermediate", "expert")
 #: The default parameters for twin recordings with fluents (prototype mode).
-PARAMS = IdentifyParams.for_inputs(kind="recordings", frames="truth")
 
 
 def fluent_table(trace, scene, step_s: float = 0.02):
@@ -47,7 +49,9 @@ def main() -> int:
     ap.add_argument("--traces", type=int, default=6)
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--no-twin", action="store_true", help="skip the whole-pipeline run with twin frames")
+    ap.add_argument("--mode", default="prototype", choices=("prototype", "unsupervised"))
     args = ap.parse_args()
+    params = IdentifyParams.for_inputs(kind="recordings", frames="truth", mode=args.mode)
     runs = []
     for i in range(args.traces):
         sc = make_scenario("standard", i)
@@ -58,11 +62,15 @@ def main() -> int:
           f"({min(lengths):.1f}-{max(lengths):.1f} s), {np.mean([len(tr.segments) for tr, _ in runs]):.0f} actions each")
     tables = [fluent_table(tr, scene) for tr, scene in runs]
     traces = [tr for tr, _ in runs]
-    per_trace = []
+    per_trace, baseline = [], []
     for _ in range(args.repeat):
-        ident = identify(traces, tables, PARAMS)
+        ident = identify(traces, tables, params)
         per_trace.append(ident.per_trace_ms())
+        if args.mode == "unsupervised":
+            baseline.append(identify(traces, tables, replace(params, grammar="off")).per_trace_ms())
     per_trace = np.asarray(per_trace)
+    if baseline:
+        print(f"unsupervised without the grammar prior (same run): median {float(np.median(baseline)):.1f} ms per trace")
     med = float(np.median(per_trace))
     best = float(np.median(per_trace.min(axis=0)))
     print(f"identification (segmentation + features + classification share): median {med:.1f} ms per trace, "
@@ -75,7 +83,7 @@ def main() -> int:
     if not args.no_twin:
         srcs = [TwinFluents(tr, scene, render=True) for tr, scene in runs]
         t0 = time.perf_counter()
-        ident = identify(traces, srcs, PARAMS)
+        ident = identify(traces, srcs, params)
         total = time.perf_counter() - t0
         frames = sum(s.frames for s in srcs)
         print(f"whole pipeline with twin frames: {1000 * total / len(runs):.0f} ms per trace "
