@@ -116,7 +116,8 @@ def _in_process(fn: Callable[[Any], Any], items: Sequence[Any], names: Sequence[
 #: Dask settings of :func:`local_cluster` (see there).
 _CLUSTER_CONFIG = {"distributed.scheduler.worker-saturation": 1.0,
                    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
-                   "distributed.worker.profile.enabled": False}
+                   "distributed.worker.profile.enabled": False,
+                   "distributed.worker.preload": ["ringseg.batch.worker_setup"]}
 
 
 @contextlib.contextmanager
