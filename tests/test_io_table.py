@@ -183,3 +183,12 @@ def test_a_label_map_renames_every_gesture_file_kind(tmp_path, capsys):
     assert main(["evaluate", str(task), "--frames", "none", "--json", str(tmp_path / "x.json"), "--label-map", str(bad)]) == 2
     err = capsys.readouterr().err.strip()
     assert "bad.json: 'G1'" in err and "expected one of our actions (move_ring, " in err and "got 'reach'" in err
+
+
+def test_replay_refuses_a_table_without_joints(tmp_path, capsys):
+    """A COMPASS table holds poses and jaws, no joints: replay says so in one line and writes nothing."""
+    table = compass_table(tmp_path / "desk01.txt")
+    assert main(["replay", str(table), "--out", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "desk01.txt" in err[0] and "no arm has joint positions" in err[0], err
+    assert not (tmp_path / "r").exists()

@@ -18,7 +18,7 @@ import numpy as np
 
 from ringseg.cli.arguments import add_overwrite
 from ringseg.cli.options import add_table_arguments, read_options
-from ringseg.core.errors import ParameterError
+from ringseg.core.errors import InputFileError, ParameterError
 
 #: More frames than this need ``--max-frames``.
 MAX_FRAMES = 200
@@ -95,6 +95,9 @@ def run(args: argparse.Namespace) -> int:
     check_output_folder(args.out, inputs=with_sidecars([args.recording, args.scene]), overwrite=args.overwrite)
     stage(f"reading {args.recording}")
     trace = _read(args.recording, read_options(args))
+    if not any(a.joints is not None for a in trace.arms.values()):
+        raise InputFileError(args.recording, "no arm has joint positions, and the twin replays joints "
+                                             "(a recording of poses alone is identified and viewed, not replayed)")
     scene = scene_for_recording(args.recording, args.scene)
     if (warning := check_scene(trace, scene)) is not None:
         print(warning)
