@@ -55,13 +55,7 @@ def preprocess(time: np.ndarray, values: np.ndarray, params: SegmentationParams)
     if n <= max(padlen, params.savgol_window):
         raise ParameterError("signature", f"the trace has {n} samples; segmentation needs more than "
                              f"{max(padlen, params.savgol_window)}")
-    # Column by column: the filter's padded copies are one column's. Each column is stored
-    # time-reversed and returned as a reversed view, the layout sosfiltfilt gives along axis 0, so
-    # that every later reduction adds in the same order.
-    out = np.empty((values.shape[1], n))
-    for j in range(values.shape[1]):
-        out[j] = sosfiltfilt(sos, values[:, j])[::-1]
-    return out[:, ::-1].T
+    return sosfiltfilt(sos, values, axis=0)
 
 
 def normalised(values: np.ndarray) -> np.ndarray:
@@ -80,12 +74,8 @@ def active_features(filtered: np.ndarray, values: np.ndarray, params: Segmentati
     ``filtered`` is the output of :func:`preprocess` for ``values``; the range is scaled back by
     the max |value| the normalisation divided by.
     """
-    values = np.asarray(values)
-    scale = np.ones(values.shape[1])
-    if len(values):  # column by column: no (n, k) copy
-        for j in range(values.shape[1]):
-            c = values[:, j]
-            scale[j] = np.abs(np.where(np.isfinite(c), c, 0.0)).max()
+    v = np.where(np.isfinite(values), values, 0.0)
+    scale = np.abs(v).max(axis=0) if len(v) else np.ones(v.shape[1])
     scale[scale == 0] = 1.0
     rng = (filtered.max(axis=0) - filtered.min(axis=0)) * scale
     return rng >= params.min_ranges(filtered.shape[1])
@@ -99,11 +89,8 @@ def second_derivative(time: np.ndarray, filtered: np.ndarray, params: Segmentati
     so ``savgol_filter``'s edge fits are not needed).
     """
     kernel = _savgol_kernel(params.savgol_window, params.savgol_polyorder, round(1.0 / sample_rate(time), 9))
-    filtered = np.asarray(filtered, dtype=float)
-    out = np.empty((filtered.shape[1], filtered.shape[0]))  # time contiguous: 2-3x faster
-    for j in range(filtered.shape[1]):  # one column's copy at a time
-        convolve1d(np.ascontiguousarray(filtered[:, j]), kernel, mode="nearest", output=out[j])
-    return out.T
+    columns = np.ascontiguousarray(np.asarray(filtered, dtype=float).T)  # time contiguous: 2-3x faster
+    return convolve1d(columns, kernel, axis=-1, mode="nearest").T
 
 
 @lru_cache(maxsize=32)
