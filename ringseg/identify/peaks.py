@@ -64,14 +64,8 @@ def placed_peaks(d2: np.ndarray, params: SegmentationParams, active: np.ndarray 
 
 def placement_velocity(time: np.ndarray, filtered: np.ndarray, params: SegmentationParams) -> np.ndarray | None:
     """(n, k) the first derivative of ``filtered`` along ``time`` (s) when ``placement="motion"``
-    needs it, else None. Column by column (the same numbers as along axis 0, in the same layout),
-    so that the temporaries are one column's."""
-    if params.placement != "motion":
-        return None
-    out = np.empty_like(filtered)
-    for j in range(filtered.shape[1]):
-        out[:, j] = np.gradient(filtered[:, j], time)
-    return out
+    needs it, else None."""
+    return np.gradient(filtered, time, axis=0) if params.placement == "motion" else None
 
 
 def feature_peaks(d2: np.ndarray, params: SegmentationParams, active: np.ndarray | None = None,
