@@ -17,6 +17,16 @@ ROOT = Path(__file__).resolve().parents[1]
 SHARED_DATA = ROOT.parent / "shared" / "data"
 
 
+def need_chromium(module: bool = False) -> None:
+    """Skip the test (or, with ``module``, the whole module) when headless Chromium is absent."""
+    from viewer import browser
+
+    missing = browser.available()
+    if missing:
+        pytest.skip(f"headless Chromium not available: {missing} missing (.ci/run installs them)",
+                    allow_module_level=module)
+
+
 def shared_path(*parts: str) -> Path:
     """Path inside ../shared/data; the calling test is skipped with a reason when it is absent."""
     p = SHARED_DATA.joinpath(*parts)

@@ -8,6 +8,7 @@ import math
 import cv2
 import numpy as np
 import pytest
+from conftest import need_chromium
 
 from ringseg.cli import main
 from ringseg.core.errors import ParameterError
@@ -148,9 +149,7 @@ def test_layered_fixed_views_equal_whole_renders(made):
 
 @pytest.mark.browser
 def test_the_gallery_plays_offline_in_chromium(made):
-    missing = browser.available()
-    if missing:
-        pytest.skip(f"headless Chromium not available: {missing} missing")
+    need_chromium()
     d, segs = made
     assert _run(d, "--gallery", str(d / "gallery"), "--view", "psm1") == 0
     videos = sorted(p.name for p in (d / "gallery").glob("*.webm"))

@@ -9,6 +9,7 @@ import json
 from pathlib import Path
 
 import pytest
+from conftest import need_chromium
 
 from ringseg.cli import main
 from ringseg.core.model import ACTIONS
@@ -53,9 +54,7 @@ def test_demo_refuses_to_overwrite_without_asking(demo_dir, capsys):
 def test_report_opens_offline_with_every_table_and_figure(demo_dir):
     from viewer import browser
 
-    missing = browser.available()
-    if missing:
-        pytest.skip(f"headless Chromium not available: {missing} missing (.ci/run installs them)")
+    need_chromium()
     url = (demo_dir / "report.html").resolve().as_uri()
     with browser.chromium(1200, 900) as d:
         d.get(url)

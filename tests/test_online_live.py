@@ -13,12 +13,11 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import need_chromium
 
 from viewer import browser
 
-missing = browser.available()
-if missing:
-    pytest.skip(f"headless Chromium not available: {missing} missing (.ci/run installs them)", allow_module_level=True)
+need_chromium(module=True)
 
 ROOT = Path(__file__).resolve().parents[1]
 STATE = """

@@ -3,7 +3,7 @@ glossary are on the page, every image loads, nothing is fetched."""
 
 from __future__ import annotations
 
-import pytest
+from conftest import need_chromium
 
 from ringseg.report.html import write_report
 from tests.test_report import _evaluation
@@ -13,9 +13,7 @@ from tests.test_report_figures import _inputs
 def test_report_shows_strip_signature_and_glossary_in_chromium(tmp_path):
     from viewer import browser
 
-    missing = browser.available()
-    if missing:
-        pytest.skip(f"headless Chromium not available: {missing} missing (.ci/run installs them)")
+    need_chromium()
     page = write_report(tmp_path / "report.html",
                         _inputs({"prototype": _evaluation(1.0), "unsupervised": _evaluation(0.5)}))
     url = page.resolve().as_uri()

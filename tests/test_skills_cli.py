@@ -10,7 +10,7 @@ import re
 from pathlib import Path
 
 import pytest
-from conftest import twin_dataset
+from conftest import need_chromium, twin_dataset
 
 from ringseg.cli import main
 from ringseg.report.html import ReportInputs, render_report
@@ -148,9 +148,7 @@ def test_a_dataset_folder_as_the_demo_reads_it(tmp_path_factory):
 
 @pytest.mark.browser
 def test_skills_html_opens_offline_with_every_plot(against_reference):
-    missing = browser.available()
-    if missing:
-        pytest.skip(f"headless Chromium not available: {missing}")
+    need_chromium()
     page = (against_reference / "skills.html").resolve()
     n_img = page.read_text().count("<img")
     with browser.chromium() as d:

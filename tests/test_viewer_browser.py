@@ -10,15 +10,13 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from conftest import need_chromium
 
 from viewer import browser
 
 pytestmark = pytest.mark.browser
 
-missing = browser.available()
-if missing:
-    pytest.skip(f"headless Chromium not available: {missing} missing (.ci/run installs them)",
-                allow_module_level=True)
+need_chromium(module=True)
 
 from ringseg.core.model import ArmTrace, Segment, Trace  # noqa: E402
 from viewer.page import write_page  # noqa: E402
@@ -38,9 +36,9 @@ def _joint_path(t: np.ndarray, phase: float) -> np.ndarray:
 def _input():
     """A 20 s two-arm trace at 100 Hz in the default scene, replayed by hand: FK for the jaw pivots, the red
     ring lifted and put down, the yellow one hidden after 10 s."""
-    from viewer.from_twin import build_input
     from ringseg.io.scene import default_scene
     from twin.kinematics import fk
+    from viewer.from_twin import build_input
 
     scene = default_scene()
     t = np.arange(0.0, 20.0, 0.01)

@@ -10,6 +10,7 @@ import shutil
 
 import numpy as np
 import pytest
+from conftest import need_chromium
 
 from ringseg.cli import main
 from viewer import browser
@@ -68,9 +69,7 @@ def test_page_from_a_replayed_recording_in_chromium(made):
     from viewer.scene import RGB
     from viewer.timeline import ring_status_text
 
-    missing = browser.available()
-    if missing:
-        pytest.skip(f"headless Chromium not available: {missing} missing")
+    need_chromium()
     page = made / "replay.html"
     assert page.stat().st_size < 5e6
     result = json.loads((made / "result.json").read_text())

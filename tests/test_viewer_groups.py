@@ -7,15 +7,13 @@ import dataclasses
 import re
 
 import pytest
+from conftest import need_chromium
 
 from viewer import browser
 
 pytestmark = pytest.mark.browser
 
-missing = browser.available()
-if missing:
-    pytest.skip(f"headless Chromium not available: {missing} missing (.ci/run installs them)",
-                allow_module_level=True)
+need_chromium(module=True)
 
 K = 4  # groups in the result
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import need_chromium
 
 from ringseg.core.errors import InputFileError
 from twin import robot as rb
@@ -76,9 +77,7 @@ def test_the_page_draws_the_arm_meshes(tmp_path):
     from tests.test_viewer_page import two_arm_input
     from viewer.page import write_page
 
-    missing = browser.available()
-    if missing:
-        pytest.skip(f"headless Chromium not available: {missing} missing")
+    need_chromium()
     path = tmp_path / "replay.html"
     write_page(path, two_arm_input())
     with browser.chromium(800, 600) as d:
