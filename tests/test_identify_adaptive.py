@@ -87,3 +87,22 @@ def test_only_recordings_without_a_camera_are_anchored():
     for frames in ("twin", "truth", "recorded"):
         assert IdentifyParams.for_inputs(frames=frames).segmentation.anchors == "none"
     assert IdentifyParams.for_inputs(frames="none", preset="paper").segmentation.anchors == "none"
+
+
+def test_jaw_only_anchors_drop_the_motion_candidates_where_a_jaw_moves():
+    sig = jaw_signature([(3.0, 6.0)])
+    v = sig.values.copy()
+    v[:, 0] += minimum_jerk(sig.time, 7.5, 9.5, 0.0, 0.05)  # a large move 1.2 s after the opening
+    moved = Signature(sig.time, v, sig.arms)
+    both = segment_signature(moved, params=SegmentationParams(anchors="jaw"))
+    alone = segment_signature(moved, params=SegmentationParams(anchors="jaw-only"))
+    assert len(both.bounds()) > 3
+    assert len(alone.bounds()) == 3 and np.allclose(alone.changepoints, events_of(moved))
+
+
+def test_jaw_only_anchors_keep_algorithm1_without_a_jaw_event():
+    sig = moves_signature([0.05, 0.04, 0.06])
+    plain = segment_signature(sig, params=SegmentationParams())
+    alone = segment_signature(sig, params=SegmentationParams(anchors="jaw-only"))
+    assert len(plain.changepoints) >= 3
+    assert np.array_equal(alone.changepoints, plain.changepoints)

@@ -58,9 +58,10 @@ MERGES: tuple[str, ...] = ("off", "similar", "fluents")
 #: ``"ruptures"``, the peer (:mod:`ringseg.identify.peer`); the fluent filter follows both.
 SEGMENTERS: tuple[str, ...] = ("algorithm1", "ruptures")
 
-#: Changepoints that the spacing rule always keeps: ``"none"`` (the paper's) or ``"jaw"``, the
-#: recording's jaw closings and openings (:mod:`ringseg.identify.adaptive`).
-ANCHORS: tuple[str, ...] = ("none", "jaw")
+#: Changepoints that the spacing rule always keeps: ``"none"`` (the paper's), ``"jaw"``, the
+#: recording's jaw closings and openings (:mod:`ringseg.identify.adaptive`), or ``"jaw-only"``, the
+#: jaw events alone (no |d2| candidate where a jaw closes or opens at all).
+ANCHORS: tuple[str, ...] = ("none", "jaw", "jaw-only")
 
 #: Which timelines a trace is segmented on (see SegmentationParams and :mod:`ringseg.identify.tracks`).
 TRACKS: tuple[str, ...] = ("auto", "joint", "apart")
@@ -115,7 +116,9 @@ class SegmentationParams:
         anchors: :data:`ANCHORS`; ``"jaw"``: every jaw closing and opening
             (:func:`ringseg.identify.adaptive.jaw_events`) is a candidate heavier than all the
             others together, so the spacing rule keeps it (two closer than ``min_spacing_s``: one).
-            ``IdentifyParams.for_inputs`` sets it where no camera gives fluents.
+            ``IdentifyParams.for_inputs`` sets it where no camera gives fluents. ``"jaw-only"``:
+            where the jaws give an event, the events are the only candidates (the kinematic
+            fluents change only there); a trace without one keeps Algorithm 1's candidates.
         segmenter: :data:`SEGMENTERS`; ``"ruptures"`` replaces the candidates and the spacing rule by
             BIC-penalised PELT (:mod:`ringseg.identify.peer`), for comparison.
     """
@@ -276,9 +279,11 @@ def segment_signature(signature: Signature, fluents_at: FluentSource | None = No
         speeds = tool_speeds(time, signature.values, params.cutoff_hz, params.filter_order)
     idx, strength = candidate_peaks(d2, params, active, velocity, speeds)
     cand = time[idx]
-    if params.anchors == "jaw":
+    if params.anchors != "none":
         jaws = range(7, filtered.shape[1], 8)  # the low-passed jaws back in rad (preprocess divides by max |jaw|)
         events = jaw_events(time, [filtered[:, j] * np.abs(signature.values[:, j]).max() for j in jaws])
+        if params.anchors == "jaw-only" and len(events):
+            cand, strength = cand[:0], strength[:0]
         cand, strength = np.r_[cand, events], np.r_[strength, np.full(len(events), strength.sum() + 1.0)]
     spaced = space_candidates(cand, float(time[0]), float(time[-1]), params, strength)
     if params.segmenter == "ruptures":
