@@ -106,3 +106,13 @@ def test_jaw_only_anchors_keep_algorithm1_without_a_jaw_event():
     alone = segment_signature(sig, params=SegmentationParams(anchors="jaw-only"))
     assert len(plain.changepoints) >= 3
     assert np.array_equal(alone.changepoints, plain.changepoints)
+
+
+def test_a_jaw_blip_shorter_than_the_dwell_gives_no_event():
+    sig = jaw_signature([(2.0, 2.6), (5.0, 9.0)])  # closed 0.6 s, then a 4 s grasp
+    lowpassed = [lowpass(sig.time, sig.values[:, j], 1.5) for j in (7, 15)]
+    every = jaw_events(sig.time, lowpassed)
+    lasting = jaw_events(sig.time, lowpassed, min_dwell_s=1.0)
+    assert len(every) == 4 and np.allclose(lasting, every[2:])
+    seg = segment_signature(sig, params=SegmentationParams(anchors="jaw-only"))
+    assert np.allclose(seg.changepoints, every[2:]) and len(seg.bounds()) == 3

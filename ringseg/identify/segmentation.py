@@ -60,7 +60,7 @@ SEGMENTERS: tuple[str, ...] = ("algorithm1", "ruptures")
 
 #: Changepoints that the spacing rule always keeps: ``"none"`` (the paper's), ``"jaw"``, the
 #: recording's jaw closings and openings (:mod:`ringseg.identify.adaptive`), or ``"jaw-only"``, the
-#: jaw events alone (no |d2| candidate where a jaw closes or opens at all).
+#: jaw's lasting state changes alone (no |d2| candidate where a jaw closes or opens at all).
 ANCHORS: tuple[str, ...] = ("none", "jaw", "jaw-only")
 
 #: Which timelines a trace is segmented on (see SegmentationParams and :mod:`ringseg.identify.tracks`).
@@ -118,7 +118,9 @@ class SegmentationParams:
             others together, so the spacing rule keeps it (two closer than ``min_spacing_s``: one).
             ``IdentifyParams.for_inputs`` sets it where no camera gives fluents. ``"jaw-only"``:
             where the jaws give an event, the events are the only candidates (the kinematic
-            fluents change only there); a trace without one keeps Algorithm 1's candidates.
+            fluents change only there), less the blips: a jaw state left again within
+            ``min_spacing_s`` (the shortest action) drops both its events; a trace without an
+            event keeps Algorithm 1's candidates.
         segmenter: :data:`SEGMENTERS`; ``"ruptures"`` replaces the candidates and the spacing rule by
             BIC-penalised PELT (:mod:`ringseg.identify.peer`), for comparison.
     """
@@ -281,7 +283,8 @@ def segment_signature(signature: Signature, fluents_at: FluentSource | None = No
     cand = time[idx]
     if params.anchors != "none":
         jaws = range(7, filtered.shape[1], 8)  # the low-passed jaws back in rad (preprocess divides by max |jaw|)
-        events = jaw_events(time, [filtered[:, j] * np.abs(signature.values[:, j]).max() for j in jaws])
+        dwell = params.min_spacing_s if params.anchors == "jaw-only" else 0.0
+        events = jaw_events(time, [filtered[:, j] * np.abs(signature.values[:, j]).max() for j in jaws], dwell)
         if params.anchors == "jaw-only" and len(events):
             cand, strength = cand[:0], strength[:0]
         cand, strength = np.r_[cand, events], np.r_[strength, np.full(len(events), strength.sum() + 1.0)]
