@@ -27,6 +27,7 @@ from scipy.optimize import linear_sum_assignment
 
 from ringseg.core.errors import ParameterError
 from ringseg.core.model import ACTIONS, SHORT_ACTIONS
+from ringseg.identify.blocked import clara_sample, row_sums
 from ringseg.identify.distance import Distances
 from ringseg.identify.grammar import grammar_decode
 
@@ -203,6 +204,16 @@ def pam(D: np.ndarray, k: int, max_swaps: int = 200) -> np.ndarray:
     return np.asarray(medoids, dtype=int)
 
 
+def k_medoids(D, k: int) -> np.ndarray:
+    """The k medoid indices of the N items of ``D``: :func:`pam` on an (N, N) array; on a
+    :class:`ringseg.identify.blocked.DistanceMatrix` (too many items for full matrices), CLARA-style:
+    PAM on :func:`ringseg.identify.blocked.clara_sample` (every item when few enough)."""
+    if isinstance(D, np.ndarray):
+        return pam(D, k)
+    s = clara_sample(len(D))
+    return s[pam(D[np.ix_(s, s)], k)]
+
+
 #: The distances :class:`UnsupervisedClassifier` groups segments on.
 GROUP_DISTANCES: tuple[str, ...] = ("boolean", "mixed")
 #: Unsupervised mode's prior on the sequence of groups (:mod:`ringseg.identify.grammar`), or none.
@@ -243,13 +254,13 @@ class UnsupervisedClassifier:
             raise ParameterError("distance", f"expected one of {', '.join(GROUP_DISTANCES)}, got {self.distance!r}")
         _kinds(self.features)
         D = distances.of_kind("kinematic" if self.features == "f1" else self.distance)
-        nearest = np.argmin(D[:, pam(D, min(self.n_clusters_long + self.n_clusters_short, n))], axis=1)
+        nearest = np.argmin(D[:, k_medoids(D, min(self.n_clusters_long + self.n_clusters_short, n))], axis=1)
         labels = np.full(n, -1, dtype=int)
         dist = np.zeros(n)
         medoids: dict[int, int] = {}
         for g, c in enumerate(np.unique(nearest)):  # each group's medoid: its most central member
             members = np.flatnonzero(nearest == c)
-            m = members[int(np.argmin(D[np.ix_(members, members)].sum(axis=1)))]
+            m = members[int(np.argmin(row_sums(D, members)))]
             labels[members] = g
             dist[members] = D[members, m]
             medoids[g] = int(m)
@@ -309,8 +320,7 @@ def reference_seeds(labels: Sequence[str], execution: Sequence[int], reference: 
     for c in classes:
         in_ref = [i for i, (lab, e) in enumerate(zip(labels, execution)) if lab == c and e == reference]
         if distance is not None and len(in_ref) > 1:
-            d = np.asarray(distance(c))[np.ix_(in_ref, in_ref)]
-            seeds[c] = in_ref[int(np.argmin(d.sum(axis=1)))]
+            seeds[c] = in_ref[int(np.argmin(row_sums(distance(c), in_ref)))]
             continue
         anywhere = [i for i, lab in enumerate(labels) if lab == c]
         if in_ref or anywhere:

@@ -34,13 +34,7 @@ class Distances:
     def mixed(self) -> np.ndarray:
         """(N, N) the paper's mixed distance on [f1, f2, f3], in [0, sqrt(2)] (computed in place: one
         (N, N) temporary beside the result)."""
-        d = self.euclidean / self.e_max
-        np.square(d, out=d)
-        h = self.hamming / self.h_max
-        np.square(h, out=h)
-        d += h
-        del h
-        return np.sqrt(d, out=d)
+        return mixed_of(self.euclidean, self.hamming, self.e_max, self.h_max)
 
     def boolean(self) -> np.ndarray:
         """(N, N) the distance on [f2, f3] alone (used for short actions), in [0, 1]."""
@@ -53,6 +47,18 @@ class Distances:
     def of_kind(self, kind: str) -> np.ndarray:
         """``"mixed"``, ``"boolean"`` or ``"kinematic"``."""
         return {"mixed": self.mixed, "boolean": self.boolean, "kinematic": self.kinematic}[kind]()
+
+
+def mixed_of(de: np.ndarray, dh: np.ndarray, e_max: float, h_max: float) -> np.ndarray:
+    """The mixed distance ``sqrt((de / e_max)^2 + (dh / h_max)^2)`` of same-shape d_e and d_h arrays
+    (one temporary beside the result)."""
+    d = de / e_max
+    np.square(d, out=d)
+    h = dh / h_max
+    np.square(h, out=h)
+    d += h
+    del h
+    return np.sqrt(d, out=d)
 
 
 def compute_distances(features: SegmentFeatures) -> Distances:

@@ -16,6 +16,7 @@ import numpy as np
 
 from ringseg.core.errors import ParameterError
 from ringseg.core.model import ACTIONS, SHORT_ACTIONS, AuthorsSegments, Trace
+from ringseg.identify.blocked import dataset_distances
 from ringseg.identify.classify import (
     PrototypeClassifier,
     UnsupervisedClassifier,
@@ -23,7 +24,7 @@ from ringseg.identify.classify import (
     reference_seeds,
     split_short,
 )
-from ringseg.identify.distance import Distances, compute_distances
+from ringseg.identify.distance import Distances
 from ringseg.identify.features import SegmentFeatures, segment_features
 from ringseg.identify.params import IdentifyParams
 from ringseg.identify.precut import authors_features
@@ -260,7 +261,7 @@ def split_segments(feats: SegmentFeatures, split: str | float) -> np.ndarray:
 
 def _classify_all(params: IdentifyParams, traces: list, feats: SegmentFeatures, truth: list,
                   execution: list[int], t0: float) -> Identification:
-    dist = compute_distances(feats)
+    dist = dataset_distances(feats)
     short = split_segments(feats, params.split)
     classes = class_list(truth)
     sequences = [i for i, t in enumerate(traces) for _ in t.bounds]
