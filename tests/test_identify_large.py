@@ -119,3 +119,22 @@ def test_clara_finds_the_true_groups_of_a_clustered_set_deterministically(monkey
         assert len(pairs) == 6 and len({g for g, _ in pairs}) == 6  # one group per true group
         assert all(a.labels_[m] == g for g, m in a.medoids_.items())
         assert (a.distance_ >= 0).all() and a.distance_.shape == (600,)
+
+
+def test_a_long_track_keeps_its_cut_features_not_its_signal_arrays(monkeypatch):
+    from ringseg.identify import pipeline
+    from ringseg.identify.params import IdentifyParams
+    from ringseg.io.result import result_json
+    from twin.example import example_trace
+
+    trace, _ = example_trace(seconds=120, rate_hz=100.0, frames_hz=0)
+    params = IdentifyParams.for_inputs(kind="recordings", frames="none", mode="unsupervised")
+    held = pipeline.identify([trace], [None], params)
+    monkeypatch.setattr(pipeline, "HELD_SAMPLES", 1000)  # the 12,000-sample tracks count as long
+    long = pipeline.identify([trace], [None], params)
+    assert len(held.traces) == len(long.traces) == 2  # one track per arm
+    for h, lg in zip(held.traces, long.traces):
+        assert h.cuts is None and h.segmentation.d2 is not None
+        assert lg.segmentation.filtered is None and lg.segmentation.d2 is None and lg.cuts is not None
+        assert len(lg.cuts) == len(lg.segmentation.changepoints) and any(lg.cuts)
+    assert result_json(held, "none") == result_json(long, "none")

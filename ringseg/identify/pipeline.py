@@ -28,9 +28,15 @@ from ringseg.identify.distance import Distances
 from ringseg.identify.features import SegmentFeatures, segment_features
 from ringseg.identify.params import IdentifyParams
 from ringseg.identify.precut import authors_features
-from ringseg.identify.segmentation import FluentSource, Segmentation, segment_signature
+from ringseg.identify.segmentation import FluentSource, Segmentation, changepoint_features, segment_signature
 from ringseg.identify.signal import tool_speeds
 from ringseg.identify.tracks import ArmFluents, arm_signature, track_slots
+
+
+#: The longest track (samples) whose signal arrays (low-passed signature, its second derivative:
+#: 2 x 128 bytes a sample) are held after its features: 2^18, 44 minutes at 100 Hz, 32 MiB an array.
+#: A longer track keeps only what ``result.json`` and evaluation read (``TraceSegments.cuts``).
+HELD_SAMPLES: int = 1 << 18
 
 
 @dataclass
@@ -41,7 +47,11 @@ class TraceSegments:
     segments (see :mod:`ringseg.identify.tracks`; ``truth`` then holds that arm's true segments, and those
     of no single arm of the pair, such as JIGSAWS's gestures of both hands).
     ``seconds``: segmentation + features, excluding the fluent source (rendering, perception);
-    ``fluent_seconds``: the time spent in the fluent source."""
+    ``fluent_seconds``: the time spent in the fluent source.
+    ``cuts``: for a track longer than :data:`HELD_SAMPLES`, the signature columns that cut the trace
+    at each changepoint (:func:`ringseg.identify.segmentation.changepoint_features`, what
+    ``result.json`` shows), computed once its features are; its segmentation's ``filtered``, ``d2``
+    and ``speeds`` are then None (not held); None for a shorter track, which keeps them."""
 
     name: str
     segmentation: Segmentation | None
@@ -53,6 +63,7 @@ class TraceSegments:
     truth: tuple | None = None
     fluent_seconds: float = 0.0
     track: str | None = None
+    cuts: list[tuple[int, ...]] | None = None
 
 
 @dataclass
@@ -157,9 +168,13 @@ def _segment_track(trace: Trace, sig, fluents_at: FluentSource | None, params: I
     if trace.segments:  # a track's: its arm's, and those of no single arm of the pair (JIGSAWS "both")
         truth = tuple((s.start, s.end, s.action) for s in trace.segments
                       if arm is None or s.arm == arm or s.arm not in sig.arms)
+    cuts = None
+    if len(seg.time) > HELD_SAMPLES:
+        cuts = changepoint_features(seg, params.segmentation)
+        seg = replace(seg, filtered=None, d2=None, speeds=None)
     total = _time.perf_counter() - t0
     return TraceSegments(name or trace.source.path, seg, bounds, fluents, feats, sig.arms,
-                         total - spent[0], truth, spent[0], arm)
+                         total - spent[0], truth, spent[0], arm, cuts)
 
 
 def overlap_labels(bounds: Sequence[tuple[float, float]], truth: Sequence[tuple] | None) -> list[str | None]:

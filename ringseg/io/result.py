@@ -29,7 +29,7 @@ def cut_reasons(tr: TraceSegments, params: SegmentationParams) -> list[dict[str,
         return [None] * len(tr.bounds)
     names = feature_names(tr.arms)
     out: list[dict[str, Any] | None] = [None]
-    for k, cols in enumerate(changepoint_features(seg, params)):
+    for k, cols in enumerate(tr.cuts if tr.cuts is not None else changepoint_features(seg, params)):
         before, after = seg.fluents[k], seg.fluents[k + 1]
         known = before is not None and after is not None
         out.append({"features": [names[j] for j in cols],
