@@ -124,6 +124,8 @@ def segment_trace(trace: Trace, fluents_at: FluentSource | None, params: Identif
         speeds = tool_speeds(sig.time, sig.values, sp.cutoff_hz, sp.filter_order)
     slots = track_slots(sig, sp.tracks, sp.track_speed_mps, sp.track_fraction, sp.cutoff_hz, speeds=speeds)
     shared = _time.perf_counter() - t0  # the signature and the track test: counted once, in the first track
+    if slots != [None] and len(sig.time) > HELD_SAMPLES:  # each per-arm track of a long trace makes its
+        sig = None  # own signature: one (n, 16) copy held beside a track's signals, not two
     out = [_segment_track(trace, sig, fluents_at, params, name, slot, speeds) for slot in slots]
     out[0].seconds += shared
     return out
@@ -131,6 +133,9 @@ def segment_trace(trace: Trace, fluents_at: FluentSource | None, params: Identif
 
 def _segment_track(trace: Trace, sig, fluents_at: FluentSource | None, params: IdentifyParams,
                    name: str | None, slot: int | None, speeds: np.ndarray | None = None) -> TraceSegments:
+    """One track's segmentation and features; ``sig`` None: the trace's signature, made here."""
+    if sig is None:
+        sig = trace.signature(allow_missing=True)
     arm = None if slot is None else sig.arms[slot]
     if arm is not None:
         sig = arm_signature(sig, slot)
