@@ -28,10 +28,14 @@ from ringseg.identify.distance import Distances
 from ringseg.identify.features import SegmentFeatures, segment_features
 from ringseg.identify.params import IdentifyParams
 from ringseg.identify.precut import authors_features
-from ringseg.identify.segmentation import FluentSource, Segmentation, changepoint_features, segment_signature
+from ringseg.identify.segmentation import (
+    FluentSource,
+    Segmentation,
+    changepoint_features,
+    segment_signature,
+)
 from ringseg.identify.signal import tool_speeds
 from ringseg.identify.tracks import ArmFluents, arm_signature, track_slots
-
 
 #: The longest track (samples) whose signal arrays (low-passed signature, its second derivative:
 #: 2 x 128 bytes a sample) are held after its features: 2^18, 44 minutes at 100 Hz, 32 MiB an array.
