@@ -16,6 +16,7 @@ import numpy as np
 
 from ringseg.core.errors import ParameterError
 from ringseg.core.model import ACTIONS, SHORT_ACTIONS, AuthorsSegments, Trace
+from ringseg.identify.blocked import dataset_distances
 from ringseg.identify.classify import (
     PrototypeClassifier,
     UnsupervisedClassifier,
@@ -23,13 +24,23 @@ from ringseg.identify.classify import (
     reference_seeds,
     split_short,
 )
-from ringseg.identify.distance import Distances, compute_distances
+from ringseg.identify.distance import Distances
 from ringseg.identify.features import SegmentFeatures, segment_features
 from ringseg.identify.params import IdentifyParams
 from ringseg.identify.precut import authors_features
-from ringseg.identify.segmentation import FluentSource, Segmentation, segment_signature
+from ringseg.identify.segmentation import (
+    FluentSource,
+    Segmentation,
+    changepoint_features,
+    segment_signature,
+)
 from ringseg.identify.signal import tool_speeds
 from ringseg.identify.tracks import ArmFluents, arm_signature, track_slots
+
+#: The longest track (samples) whose signal arrays (low-passed signature, its second derivative:
+#: 2 x 128 bytes a sample) are held after its features: 2^18, 44 minutes at 100 Hz, 32 MiB an array.
+#: A longer track keeps only what ``result.json`` and evaluation read (``TraceSegments.cuts``).
+HELD_SAMPLES: int = 1 << 18
 
 
 @dataclass
@@ -40,7 +51,11 @@ class TraceSegments:
     segments (see :mod:`ringseg.identify.tracks`; ``truth`` then holds that arm's true segments, and those
     of no single arm of the pair, such as JIGSAWS's gestures of both hands).
     ``seconds``: segmentation + features, excluding the fluent source (rendering, perception);
-    ``fluent_seconds``: the time spent in the fluent source."""
+    ``fluent_seconds``: the time spent in the fluent source.
+    ``cuts``: for a track longer than :data:`HELD_SAMPLES`, the signature columns that cut the trace
+    at each changepoint (:func:`ringseg.identify.segmentation.changepoint_features`, what
+    ``result.json`` shows), computed once its features are; its segmentation's ``filtered``, ``d2``
+    and ``speeds`` are then None (not held); None for a shorter track, which keeps them."""
 
     name: str
     segmentation: Segmentation | None
@@ -52,6 +67,7 @@ class TraceSegments:
     truth: tuple | None = None
     fluent_seconds: float = 0.0
     track: str | None = None
+    cuts: list[tuple[int, ...]] | None = None
 
 
 @dataclass
@@ -112,6 +128,8 @@ def segment_trace(trace: Trace, fluents_at: FluentSource | None, params: Identif
         speeds = tool_speeds(sig.time, sig.values, sp.cutoff_hz, sp.filter_order)
     slots = track_slots(sig, sp.tracks, sp.track_speed_mps, sp.track_fraction, sp.cutoff_hz, speeds=speeds)
     shared = _time.perf_counter() - t0  # the signature and the track test: counted once, in the first track
+    if slots != [None] and len(sig.time) > HELD_SAMPLES:  # each per-arm track of a long trace makes its
+        sig = None  # own signature: one (n, 16) copy held beside a track's signals, not two
     out = [_segment_track(trace, sig, fluents_at, params, name, slot, speeds) for slot in slots]
     out[0].seconds += shared
     return out
@@ -119,6 +137,9 @@ def segment_trace(trace: Trace, fluents_at: FluentSource | None, params: Identif
 
 def _segment_track(trace: Trace, sig, fluents_at: FluentSource | None, params: IdentifyParams,
                    name: str | None, slot: int | None, speeds: np.ndarray | None = None) -> TraceSegments:
+    """One track's segmentation and features; ``sig`` None: the trace's signature, made here."""
+    if sig is None:
+        sig = trace.signature(allow_missing=True)
     arm = None if slot is None else sig.arms[slot]
     if arm is not None:
         sig = arm_signature(sig, slot)
@@ -156,9 +177,13 @@ def _segment_track(trace: Trace, sig, fluents_at: FluentSource | None, params: I
     if trace.segments:  # a track's: its arm's, and those of no single arm of the pair (JIGSAWS "both")
         truth = tuple((s.start, s.end, s.action) for s in trace.segments
                       if arm is None or s.arm == arm or s.arm not in sig.arms)
+    cuts = None
+    if len(seg.time) > HELD_SAMPLES:
+        cuts = changepoint_features(seg, params.segmentation)
+        seg = replace(seg, filtered=None, d2=None, speeds=None)
     total = _time.perf_counter() - t0
     return TraceSegments(name or trace.source.path, seg, bounds, fluents, feats, sig.arms,
-                         total - spent[0], truth, spent[0], arm)
+                         total - spent[0], truth, spent[0], arm, cuts)
 
 
 def overlap_labels(bounds: Sequence[tuple[float, float]], truth: Sequence[tuple] | None) -> list[str | None]:
@@ -260,7 +285,7 @@ def split_segments(feats: SegmentFeatures, split: str | float) -> np.ndarray:
 
 def _classify_all(params: IdentifyParams, traces: list, feats: SegmentFeatures, truth: list,
                   execution: list[int], t0: float) -> Identification:
-    dist = compute_distances(feats)
+    dist = dataset_distances(feats)
     short = split_segments(feats, params.split)
     classes = class_list(truth)
     sequences = [i for i, t in enumerate(traces) for _ in t.bounds]
