@@ -9,7 +9,7 @@ deviation beside the paper's figures. ``--preset paper`` runs the paper's litera
 (see :data:`ringseg.identify.params.PRESETS`).
 
 Run: ``python benchmarks/eval_seeds.py [--seeds 0-7] [--tests test-a,test-b,test-c] [--frames truth|twin|kinematic]
-[--mode prototype|unsupervised] [--preset default|paper] [--tracks auto|joint|apart] [--operator autonomous]
+[--mode prototype|unsupervised] [--grammar viterbi|search|off] [--preset default|paper] [--tracks auto|joint|apart] [--operator autonomous]
 [--json out.json] [--plot seeds.png] [--workers N | --scheduler tcp://host:port]``. ``--plot``: every seed's
 F1 (ours and f1-only) and matching score per test beside the paper's. Each (test, seed) is one task
 (:mod:`ringseg.batch`): on a local cluster of one process per core by default, in this process with
@@ -33,6 +33,7 @@ from ringseg.batch import mapper  # noqa: E402
 from ringseg.core.atomic import write_json, write_with  # noqa: E402
 from ringseg.evaluation.evaluate import evaluate  # noqa: E402
 from ringseg.evaluation.tables import PAPER_CLASSIFICATION, PAPER_MATCHING, PAPER_TESTS  # noqa: E402
+from ringseg.identify.classify import GRAMMARS
 from ringseg.identify.params import MODES, PRESETS, IdentifyParams  # noqa: E402
 from ringseg.identify.pipeline import identify  # noqa: E402
 from ringseg.identify.segmentation import TRACKS  # noqa: E402
@@ -52,13 +53,16 @@ def seed_list(text: str) -> list[int]:
 
 
 def evaluate_seed(test: str, seed: int, frames: str, root: Path, mode: str = "prototype",
-                  tracks: str = "auto", operator: str | None = None, preset: str = "default") -> dict:
+                  tracks: str = "auto", operator: str | None = None, preset: str = "default",
+                  grammar: str | None = None) -> dict:
     """Make ``test`` with ``seed`` under ``root`` (Test B and C by ``operator``, default the
-    dataset's) and evaluate it in ``mode`` with ``preset``: the figures of one row."""
+    dataset's) and evaluate it in ``mode`` with ``preset`` (and unsupervised mode's ``grammar``, None:
+    the default): the figures of one row."""
     folder = root / f"{test}-{seed}"
     make_dataset(test, seed, folder, write_recording, operator=None if test == "test-a" else operator)
     inputs = load_inputs([folder])
-    params = IdentifyParams.for_inputs(kind=inputs.kind, frames=frames, preset=preset, mode=mode, tracks=tracks)
+    params = IdentifyParams.for_inputs(kind=inputs.kind, frames=frames, preset=preset, mode=mode, tracks=tracks,
+                                       grammar=grammar)
     ev = evaluate(identify(inputs.traces, fluent_sources(inputs, frames), params, inputs.names))
     cls = ev["classification"]
     return {"test": test, "seed": seed, "matching": ev["matching_score"]["average"],
@@ -68,12 +72,12 @@ def evaluate_seed(test: str, seed: int, frames: str, root: Path, mode: str = "pr
 
 
 def seed_row(job: tuple[str, int], frames: str, mode: str, tracks: str, operator: str | None,
-             preset: str) -> dict:
+             preset: str, grammar: str | None = None) -> dict:
     """One (test, seed) row of the table, its dataset made in a temporary folder of its own: one task
     of :func:`ringseg.batch.run_each` (a worker holds one dataset at a time)."""
     test, seed = job
     with tempfile.TemporaryDirectory(prefix="ringseg-seeds-") as tmp:
-        return evaluate_seed(test, seed, frames, Path(tmp), mode, tracks, operator, preset)
+        return evaluate_seed(test, seed, frames, Path(tmp), mode, tracks, operator, preset, grammar)
 
 
 def main() -> int:
@@ -82,6 +86,8 @@ def main() -> int:
     ap.add_argument("--frames", default="truth", choices=("truth", "twin", "kinematic"))
     ap.add_argument("--mode", default="prototype", choices=MODES)
     ap.add_argument("--preset", default="default", choices=tuple(PRESETS))
+    ap.add_argument("--grammar", default=None, choices=GRAMMARS,
+                    help="unsupervised mode's prior on the groups' sequence (default: the parameters' default)")
     ap.add_argument("--tests", default=",".join(PAPER_TESTS), help="tests, comma-separated (default all three)")
     ap.add_argument("--tracks", default="auto", choices=TRACKS, help="segmentation tracks (default auto)")
     ap.add_argument("--operator", default=None, help="who performs test-b/test-c (default: the dataset's, intermediate)")
@@ -100,9 +106,9 @@ def main() -> int:
     t0 = time.perf_counter()
     jobs = [(t, s) for s in seeds for t in tests]
     row = functools.partial(seed_row, frames=args.frames, mode=args.mode, tracks=args.tracks, operator=args.operator,
-                            preset=args.preset)
+                            preset=args.preset, grammar=args.grammar)
     rows = mapper(args.workers, args.scheduler, "datasets")(row, jobs, [f"{t} seed {s}" for t, s in jobs])
-    print(f"frames {args.frames}, {args.mode} mode, preset {args.preset}, tracks {args.tracks}, seeds {args.seeds}, "
+    print(f"frames {args.frames}, {args.mode} mode{f', grammar {args.grammar}' if args.grammar else ''}, preset {args.preset}, tracks {args.tracks}, seeds {args.seeds}, "
           f"test-b/c by {args.operator or DEFAULT_BC_OPERATOR} "
           f"({time.perf_counter() - t0:.0f} s)")
     print(f"{'test':<7} {'seed':>4} {'matching':>9} {'F1 ours':>8} {'F1 f1-only':>11} {'found/true':>11} {'bound. R/P':>11}")

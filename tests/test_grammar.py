@@ -1,9 +1,22 @@
 """The ring-transfer grammar as a prior on the sequence of unsupervised groups."""
 
+import itertools
+
 import numpy as np
 
 from ringseg.core.model import ACTIONS
-from ringseg.identify.grammar import allowed_transitions, grammar_decode, name_states, viterbi
+from ringseg.identify.grammar import (
+    CONTEXTS,
+    SUCCESSORS,
+    allowed_transitions,
+    context_transitions,
+    decode_contexts,
+    grammar_decode,
+    hard_em,
+    log_likelihood,
+    namings,
+    viterbi,
+)
 
 HAND_OVER = ["move_ring", "grasp", "extract", "move_center", "grasp", "release", "move_peg", "release"]
 NO_HAND_OVER = ["move_ring", "grasp", "extract", "move_peg", "release"]
@@ -41,11 +54,57 @@ def test_viterbi_follows_the_transitions_where_the_emission_is_ambiguous():
     assert both.tolist() == [0, 1, 0, 0, 1]
 
 
-def test_name_states_reads_the_action_names_from_the_sequence_alone():
+def test_viterbi_decodes_many_models_at_once_as_each_alone():
+    rng = np.random.default_rng(2)
+    sequences = np.repeat([0, 1, 2], [7, 1, 12])
+    cost = rng.random((4, 20, 5)) * 3
+    log_trans = np.log(rng.dirichlet(np.ones(5), size=(4, 5)))
+    paths = viterbi(cost, log_trans, sequences)
+    assert paths.shape == (4, 20)
+    same = sequences[1:] == sequences[:-1]
+    for m in range(4):
+        assert paths[m].tolist() == viterbi(cost[m], log_trans[m], sequences).tolist()
+        # the decoded path costs no more than any other, e.g. each row's cheapest emission
+        total = [cost[m][np.arange(20), p].sum() - log_trans[m][p[:-1][same], p[1:][same]].sum()
+                 for p in (paths[m], np.argmin(cost[m], axis=1))]
+        assert total[0] <= total[1] + 1e-9
+
+
+def test_the_action_grammar_is_the_projection_of_the_contexts():
+    assert set(CONTEXTS.values()) == set(ACTIONS)
+    assert set(SUCCESSORS["move_center"]) == {"grasp", "release"}
+    assert set(SUCCESSORS["release"]) == {"release", "move_ring", "move_peg"}
+    allowed = context_transitions()
+    names = list(CONTEXTS)
+    hand_over = ["opening", "to_ring", "grasp_ring", "extract", "to_centre", "grasp_centre", "release_centre",
+                 "to_peg", "release_peg", "to_ring"]
+    assert all(allowed[names.index(a), names.index(b)] for a, b in itertools.pairwise(hand_over))
+    i = names.index
+    assert allowed[i("to_peg"), i("to_ring")]  # the release at the peg merged with a neighbour
+    assert not allowed[i("release_peg"), i("to_peg")] and allowed[i("release_centre"), i("to_peg")]
+    assert not allowed[i("grasp_ring"), i("release_centre")]  # the grasp at a peg is no hand-over
+
+
+def test_hard_em_reaches_a_fixed_point_and_the_truth_is_more_likely_than_a_shuffle():
+    truth, sequences = _two_recordings()
+    rng = np.random.default_rng(3)
+    X = (rng.random((6, 28)) < 0.5)[truth]
+    allowed = allowed_transitions()
+    shuffled = rng.permutation(truth)
+    ll = log_likelihood(X, np.stack([truth, shuffled]), sequences, allowed)
+    assert ll[0] > ll[1]
+    out = hard_em(X, np.stack([truth, shuffled]), sequences, allowed)
+    assert out[0].tolist() == truth.tolist()  # the truth decodes to itself
+    again = hard_em(X, out, sequences, allowed, max_iter=1)
+    assert (again == out).all()
+
+
+def test_namings_put_the_action_names_read_from_the_sequence_alone_first():
     truth, sequences = _two_recordings()
     ids = np.array([3, 5, 1, 0, 2, 4])  # arbitrary group ids of the six actions
-    naming = name_states(ids[truth], sequences, allowed_transitions(found=False))
-    assert (naming[ids] == np.arange(6)).all()
+    names = namings(ids[truth], sequences, allowed_transitions(found=False))
+    assert names.shape == (720, 6) and len({tuple(n) for n in names}) == 720
+    assert (names[0][ids] == np.arange(6)).all()
 
 
 def test_grammar_decode_separates_two_actions_that_look_alike_by_their_place_in_the_sequence():
@@ -58,9 +117,25 @@ def test_grammar_decode_separates_two_actions_that_look_alike_by_their_place_in_
     groups = ids[truth].copy()
     mixed = np.flatnonzero(truth == ACTIONS.index("move_center"))[::2]
     groups[mixed] = ids[ACTIONS.index("move_peg")]  # the grouping put half the move_center segments with move_peg
-    states, cost = grammar_decode(X, groups, sequences)
+    states, cost = grammar_decode(X, groups, sequences, starts=1)  # from the grammar's own naming
     assert states.tolist() == truth.tolist()  # move_center is followed by a grasp, move_peg by a release
     assert cost.shape == truth.shape and (cost >= 0).all()
+
+
+def test_grammar_decode_keeps_the_most_likely_of_its_starts():
+    truth, sequences = _two_recordings()
+    rng = np.random.default_rng(4)
+    X = ((rng.random((6, 28)) < 0.5)[truth]) ^ (rng.random((len(truth), 28)) < 0.15)  # noisy bits
+    groups = rng.permutation(6)[truth]
+    flip = rng.random(len(truth)) < 0.3
+    groups[flip] = rng.integers(0, 6, flip.sum())  # a poor grouping
+    lls = [decode_contexts(X, groups, sequences, starts=k)[1] for k in (1, 2, 10, None)]
+    assert lls == sorted(lls)  # more starts: never a less likely decoding
+    contexts, ll = decode_contexts(X, groups, sequences)
+    assert np.isclose(ll, log_likelihood(X, contexts[None], sequences, context_transitions())[0])
+    actions, cost = grammar_decode(X, groups, sequences)
+    action_of = np.array([ACTIONS.index(CONTEXTS[c]) for c in CONTEXTS])
+    assert actions.tolist() == action_of[contexts].tolist() and (cost > 0).all()
 
 
 def test_unsupervised_classifier_applies_the_grammar_to_six_boolean_groups_only():

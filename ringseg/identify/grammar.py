@@ -1,19 +1,24 @@
 """The ring-transfer task's grammar as a prior on the sequence of unsupervised groups (no labels).
 
-The grammar is task knowledge, written down once (:data:`SUCCESSORS`): which action may follow
-which on a recording's timeline. Found segments are not the true ones, so the prior also lets an
-action repeat (a move cut in two) and one short action be missing between two others (an action
-shorter than the 1 s spacing merges with a neighbour): :func:`allowed_transitions`.
+The grammar is task knowledge, written down once (:data:`CONTEXT_SUCCESSORS`): the actions in the
+contexts they occur in (:data:`CONTEXTS`: a grasp of a ring on a peg and a grasp at the centre at a
+hand-over are two contexts of one action), and which context may follow which on a recording's
+timeline. :data:`SUCCESSORS`, the grammar between actions, is its projection. Found segments are not
+the true ones, so the prior also lets a context repeat (a move cut in two) and one short context be
+missing between two others (an action shorter than the 1 s spacing merges with a neighbour):
+:func:`allowed_transitions`.
 
-:func:`grammar_decode` relabels the segments by hard EM over all timelines of a dataset together:
+:func:`grammar_decode` relabels the segments by hard EM of an HMM whose states are the contexts, over
+all timelines of a dataset together, from many starts:
 
-1. each of the six groups takes the action name under which the groups' transition counts are the
-   most likely with the grammar's own successors (:func:`name_states`, all 720 one-to-one namings
-   scored; the repeats and skips of found segments left out, as they make rows alike);
-2. an HMM whose states are the actions: transition probabilities from the current decoding's counts
-   (+1 on each allowed transition, :data:`FLOOR` for each one the grammar does not allow); emissions
-   the [f2, f3] Booleans as independent bits with each state's frequencies (+1/+2);
-3. Viterbi decoding of every timeline; 2-3 repeated until the decoding stops changing.
+1. every one-to-one naming of the six groups by the six actions is a start (all 720); a start's
+   contexts are the Viterbi decoding that keeps each segment in a context of its group's action;
+2. hard EM from each start: transition probabilities from the current decoding's counts (+1 on each
+   allowed transition, :data:`FLOOR` for each one the grammar does not allow); emissions the [f2, f3]
+   Booleans as independent bits with each context's frequencies (+1/+2); Viterbi decoding of every
+   timeline; repeated until the decoding stops changing;
+3. the start whose decoding is the most likely (the joint log-likelihood of the Booleans and the
+   decoded contexts under its fitted model) is kept; each segment takes its context's action.
 
 A segment's distance to its group is its emission cost (-log P, nats): the retrieved lists rank by it.
 """
@@ -26,120 +31,211 @@ import numpy as np
 
 from ringseg.core.model import ACTIONS, SHORT_ACTIONS
 
-#: Which actions may follow each action on one timeline. Per arm: a free gripper moves to a ring and
-#: grasps it; a grasp is followed by an extract (the ring sits on a peg) or a move; a move to a peg or
-#: to the centre ends in a release; after a release the arm moves to the next ring. The arms take turns
-#: at a hand-over: while one arm holds the ring at the centre the other grasps it (move_center ->
-#: grasp), the first lets go (grasp -> release) and the second moves it to a peg (release -> move_peg).
-#: A recording starts with both grippers opening (release -> release).
-SUCCESSORS: dict[str, tuple[str, ...]] = {
-    "move_ring": ("grasp",),
-    "grasp": ("extract", "move_peg", "move_center", "release"),
-    "extract": ("move_peg", "move_center"),
-    "move_peg": ("release",),
-    "move_center": ("release", "grasp"),
-    "release": ("move_ring", "move_peg", "release"),
+#: The contexts of the actions: context -> action. Per arm: a free gripper moves to a ring
+#: (``to_ring``) and grasps it on its peg (``grasp_ring``), extracts it, and carries it to a peg
+#: (``to_peg``) or to the centre (``to_centre``). At a hand-over the other arm grasps the ring at the
+#: centre (``grasp_centre``), the first lets go (``release_centre``) and the second carries it to a peg.
+#: A recording starts with both grippers opening (``opening``).
+CONTEXTS: dict[str, str] = {
+    "opening": "release",
+    "to_ring": "move_ring",
+    "grasp_ring": "grasp",
+    "extract": "extract",
+    "to_centre": "move_center",
+    "grasp_centre": "grasp",
+    "release_centre": "release",
+    "to_peg": "move_peg",
+    "release_peg": "release",
 }
+
+#: Which contexts may follow each context on one timeline.
+CONTEXT_SUCCESSORS: dict[str, tuple[str, ...]] = {
+    "opening": ("opening", "to_ring"),
+    "to_ring": ("grasp_ring",),
+    "grasp_ring": ("extract", "to_centre", "to_peg"),
+    "extract": ("to_centre", "to_peg"),
+    "to_centre": ("grasp_centre", "release_centre"),
+    "grasp_centre": ("release_centre",),
+    "release_centre": ("to_peg",),
+    "to_peg": ("release_peg",),
+    "release_peg": ("to_ring",),
+}
+
+
+def _projection() -> dict[str, tuple[str, ...]]:
+    """The grammar between actions: b may follow a when a context of b may follow a context of a."""
+    out: dict[str, list[str]] = {a: [] for a in dict.fromkeys(CONTEXTS.values())}
+    for c, succ in CONTEXT_SUCCESSORS.items():
+        for d in succ:
+            if CONTEXTS[d] not in out[CONTEXTS[c]]:
+                out[CONTEXTS[c]].append(CONTEXTS[d])
+    return {a: tuple(b) for a, b in out.items()}
+
+
+#: Which actions may follow each action on one timeline (the projection of :data:`CONTEXT_SUCCESSORS`).
+SUCCESSORS: dict[str, tuple[str, ...]] = _projection()
 
 #: The probability of a transition the grammar does not allow: forbidden in effect, kept above 0 so
 #: that every sequence decodes (docs/identification.md, section 18, has 1e-2, 1e-3 and 1e-4 too).
 FLOOR: float = 1e-6
 
 
-def allowed_transitions(actions: tuple[str, ...] = ACTIONS, found: bool = True) -> np.ndarray:
-    """(A, A) Booleans, ``[i, j]``: action j may follow action i: the grammar's successors, and with
-    ``found`` (among found segments) also the action itself and the successors of a short successor
-    (it merged with a neighbour)."""
-    index = {a: i for i, a in enumerate(actions)}
-    out = np.eye(len(actions), dtype=bool) if found else np.zeros((len(actions),) * 2, dtype=bool)
-    for a in actions:
-        for b in SUCCESSORS.get(a, ()):
+def allowed_transitions(states: tuple[str, ...] = ACTIONS, found: bool = True,
+                        successors: dict[str, tuple[str, ...]] = SUCCESSORS,
+                        short: frozenset[str] | set[str] = SHORT_ACTIONS) -> np.ndarray:
+    """(S, S) Booleans, ``[i, j]``: state j may follow state i: the grammar's ``successors``, and with
+    ``found`` (among found segments) also the state itself and the successors of a ``short`` successor
+    (it merged with a neighbour). ``states``: actions (default) or contexts."""
+    index = {a: i for i, a in enumerate(states)}
+    out = np.eye(len(states), dtype=bool) if found else np.zeros((len(states),) * 2, dtype=bool)
+    for a in states:
+        for b in successors.get(a, ()):
             out[index[a], index[b]] = True
-            if found and b in SHORT_ACTIONS:
-                for c in SUCCESSORS.get(b, ()):
+            if found and b in short:
+                for c in successors.get(b, ()):
                     out[index[a], index[c]] = True
     return out
 
 
+def context_transitions() -> np.ndarray:
+    """(C, C) the allowed transitions between the :data:`CONTEXTS` among found segments."""
+    short = {c for c, a in CONTEXTS.items() if a in SHORT_ACTIONS}
+    return allowed_transitions(tuple(CONTEXTS), True, CONTEXT_SUCCESSORS, short)
+
+
 def log_transitions(counts: np.ndarray, allowed: np.ndarray) -> np.ndarray:
-    """(S, S) log transition probabilities: the allowed ones in proportion to their counts + 1, each
-    disallowed one :data:`FLOOR`."""
+    """(..., S, S) log transition probabilities: the allowed ones in proportion to their counts + 1,
+    each disallowed one :data:`FLOOR`."""
     c = np.where(allowed, counts + 1.0, 0.0)
     free = 1.0 - FLOOR * (~allowed).sum(axis=1, keepdims=True)
-    return np.log(np.where(allowed, free * c / c.sum(axis=1, keepdims=True), FLOOR))
+    return np.log(np.where(allowed, free * c / c.sum(axis=-1, keepdims=True), FLOOR))
 
 
 def pair_counts(states: np.ndarray, sequences: np.ndarray, k: int) -> np.ndarray:
-    """(k, k) counts of consecutive state pairs within each sequence."""
+    """(..., k, k) counts of consecutive state pairs within each sequence; ``states`` (N,) or (M, N)."""
+    s = np.atleast_2d(states)
     same = sequences[1:] == sequences[:-1]
-    out = np.zeros((k, k))
-    np.add.at(out, (states[:-1][same], states[1:][same]), 1.0)
-    return out
+    idx = (np.arange(len(s))[:, None] * k * k + s[:, :-1][:, same] * k + s[:, 1:][:, same]).ravel()
+    out = np.bincount(idx, minlength=len(s) * k * k).reshape(len(s), k, k).astype(float)
+    return out if np.ndim(states) == 2 else out[0]
 
 
-def name_states(states: np.ndarray, sequences: np.ndarray, allowed: np.ndarray) -> np.ndarray:
-    """(k,) the action index of each of k state ids: the one-to-one naming under which the states'
-    transition counts are the most likely with the grammar (uniform over the allowed transitions)."""
+def namings(states: np.ndarray, sequences: np.ndarray, allowed: np.ndarray) -> np.ndarray:
+    """(k!, k) every one-to-one naming of k state ids by k actions (row: state id -> action index),
+    the most likely first under the grammar (uniform over the ``allowed`` transitions) given the
+    states' transition counts (ties: in lexicographic order)."""
     k = allowed.shape[0]
     logp = log_transitions(np.zeros((k, k)), allowed)
     counts = pair_counts(states, sequences, k)
-    perms = np.array(list(permutations(range(k))))  # (k!, k): state id -> action
+    perms = np.array(list(permutations(range(k))))
     scores = np.einsum("ij,pij->p", counts, logp[perms[:, :, None], perms[:, None, :]])
-    return perms[int(np.argmax(scores))]
+    return perms[np.argsort(-scores, kind="stable")]
 
 
 def viterbi(cost: np.ndarray, log_trans: np.ndarray, sequences: np.ndarray) -> np.ndarray:
-    """(N,) the least-cost state path of every sequence at once: ``cost`` (N, S) emission costs
-    (nats), ``log_trans`` (S, S) log transition probabilities, uniform start; ``sequences`` (N,)
-    which sequence each row is on (one sequence's rows consecutive)."""
-    n, S = cost.shape
+    """The least-cost state path of every sequence at once, for M models at once.
+
+    ``cost``: (N, S) or (M, N, S) emission costs (nats); ``log_trans``: (S, S) or (M, S, S) log
+    transition probabilities; uniform start; ``sequences``: (N,) which sequence each row is on (one
+    sequence's rows consecutive). Returns (N,) or (M, N) state indices.
+    """
+    single = cost.ndim == 2
+    cost = cost[None] if single else cost
+    M, n, S = cost.shape
+    lt = np.broadcast_to(log_trans, (M, S, S))[:, None]  # (M, 1, S, S)
     starts = np.flatnonzero(np.r_[True, sequences[1:] != sequences[:-1]])
     lengths = np.diff(np.r_[starts, n])
     pos = np.arange(n) - np.repeat(starts, lengths)
     row = np.repeat(np.arange(len(starts)), lengths)
-    C = np.zeros((len(starts), lengths.max(), S))
-    C[row, pos] = cost
-    acc = -C[:, 0]
-    back = np.zeros(C.shape, dtype=int)
-    for t in range(1, C.shape[1]):
-        cand = acc[:, :, None] + log_trans[None]  # (sequence, from, to)
-        back[:, t] = np.argmax(cand, axis=1)
-        step = np.take_along_axis(cand, back[:, t][:, None, :], axis=1)[:, 0] - C[:, t]
-        acc = np.where((t < lengths)[:, None], step, acc)
-    path = np.zeros(C.shape[:2], dtype=int)
-    seqs = np.arange(len(starts))
-    path[seqs, lengths - 1] = np.argmax(acc, axis=1)
-    for t in range(C.shape[1] - 1, 0, -1):
-        path[:, t - 1] = np.where(t < lengths, back[seqs, t, path[:, t]], path[:, t - 1])
-    return path[row, pos]
+    C = np.zeros((lengths.max(), M, len(starts), S))
+    C[pos, :, row] = cost.transpose(1, 0, 2)
+    acc = np.empty_like(C)  # acc[t]: the best score of a path ending in each state at t
+    acc[0] = -C[0]
+    for t in range(1, len(C)):  # the max over the previous state, one previous state at a time (faster)
+        best = acc[t - 1][..., 0:1] + lt[:, :, 0]
+        for i in range(1, S):
+            np.maximum(best, acc[t - 1][..., i:i + 1] + lt[:, :, i], out=best)
+        acc[t] = best - C[t]
+    path = np.zeros(C.shape[:3], dtype=int)
+    cur = np.zeros((M, len(starts)), dtype=int)
+    models = np.arange(M)[:, None]
+    for t in range(len(C) - 1, -1, -1):  # back from each sequence's end: the best predecessor
+        last = lengths - 1 == t
+        cur[:, last] = np.argmax(acc[t][:, last], axis=2)
+        path[t] = cur
+        if t:
+            before = np.argmax(acc[t - 1] + lt[models, 0, :, cur], axis=2)
+            cur = np.where(t < lengths, before, cur)
+    out = path[pos, :, row].T
+    return out[0] if single else out
 
 
 def bernoulli_costs(X: np.ndarray, states: np.ndarray, k: int) -> np.ndarray:
-    """(N, k) -log P(x | state) of each segment's Booleans under each state's independent bits (their
-    frequencies among the state's segments, +1/+2)."""
+    """(..., N, k) -log P(x | state) of each segment's Booleans under each state's independent bits
+    (their frequencies among the state's segments, +1/+2); ``states`` (N,) or (M, N)."""
     Xf = X.astype(float)
-    onehot = np.eye(k)[states]
-    theta = (onehot.T @ Xf + 1.0) / (onehot.sum(axis=0)[:, None] + 2.0)
-    return -(Xf @ np.log(theta).T + (1.0 - Xf) @ np.log(1.0 - theta).T)
+    onehot = np.eye(k)[states].swapaxes(-1, -2)  # (..., k, N)
+    theta = (onehot @ Xf + 1.0) / (onehot.sum(axis=-1)[..., None] + 2.0)  # (..., k, B)
+    on, off = np.log(theta), np.log1p(-theta)
+    return -(Xf @ (on - off).swapaxes(-1, -2) + off.sum(axis=-1)[..., None, :])
+
+
+def log_likelihood(X: np.ndarray, states: np.ndarray, sequences: np.ndarray, allowed: np.ndarray) -> np.ndarray:
+    """(M,) the joint log-likelihood (nats) of the Booleans ``X`` (N, B) and M decodings ``states``
+    (M, N) under each decoding's own fitted model (emissions and transitions)."""
+    k = allowed.shape[0]
+    rows = np.arange(len(states))[:, None]
+    cost = np.take_along_axis(bernoulli_costs(X, states, k), states[:, :, None], axis=2)[:, :, 0]
+    same = sequences[1:] == sequences[:-1]
+    lt = log_transitions(pair_counts(states, sequences, k), allowed)
+    return lt[rows, states[:, :-1][:, same], states[:, 1:][:, same]].sum(axis=1) - cost.sum(axis=1)
+
+
+def hard_em(X: np.ndarray, states: np.ndarray, sequences: np.ndarray, allowed: np.ndarray,
+            max_iter: int = 50) -> np.ndarray:
+    """(M, N) the hard-EM decodings from M starts ``states`` (M, N): refit, decode, until each start's
+    decoding stops changing (at most ``max_iter`` rounds)."""
+    k = allowed.shape[0]
+    states = states.copy()
+    going = np.arange(len(states))
+    for _ in range(max_iter):
+        s = states[going]
+        new = viterbi(bernoulli_costs(X, s, k), log_transitions(pair_counts(s, sequences, k), allowed), sequences)
+        states[going] = new
+        going = going[~(new == s).all(axis=1)]
+        if not len(going):
+            break
+    return states
+
+
+def decode_contexts(X: np.ndarray, groups: np.ndarray, sequences: np.ndarray,
+                    starts: int | None = None) -> tuple[np.ndarray, float]:
+    """((N,) the context index of each segment, its log-likelihood, nats): the most likely of the
+    hard-EM decodings from the first ``starts`` namings of the groups (None: all 720). Arguments as
+    :func:`grammar_decode`."""
+    groups = np.asarray(groups, dtype=int)
+    sequences = np.asarray(sequences)
+    allowed = context_transitions()
+    action_of = np.array([ACTIONS.index(a) for a in CONTEXTS.values()])
+    names = namings(groups, sequences, allowed_transitions(found=False))[:starts]  # group -> action
+    keep = np.where(action_of[None, None, :] == names[:, groups][:, :, None], 0.0, -np.log(FLOOR))
+    first = viterbi(keep, log_transitions(np.zeros(allowed.shape), allowed), sequences)
+    decoded = hard_em(X, first, sequences, allowed)
+    ll = log_likelihood(X, decoded, sequences, allowed)
+    best = int(np.argmax(ll))
+    return decoded[best], float(ll[best])
 
 
 def grammar_decode(X: np.ndarray, groups: np.ndarray, sequences: np.ndarray,
-                   actions: tuple[str, ...] = ACTIONS, max_iter: int = 20) -> tuple[np.ndarray, np.ndarray]:
+                   starts: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Relabel N segments with the grammar prior: ((N,) action index, (N,) its emission cost, nats).
 
     ``X``: (N, B) the segments' Booleans ([f2, f3]); ``groups``: (N,) the unsupervised groups, ids
-    0..k-1 for the k = ``len(actions)`` actions; ``sequences``: (N,) which timeline each segment is on
-    (one timeline's segments consecutive, in time order).
+    0..5 for the six :data:`ringseg.core.model.ACTIONS`; ``sequences``: (N,) which timeline each segment
+    is on (one timeline's segments consecutive, in time order); ``starts``: how many namings start the
+    EM, the most likely under the grammar first (None: all 720).
     """
-    groups = np.asarray(groups, dtype=int)
-    sequences = np.asarray(sequences)
-    k = len(actions)
-    allowed = allowed_transitions(actions)
-    states = name_states(groups, sequences, allowed_transitions(actions, found=False))[groups]
-    for _ in range(max_iter):
-        new = viterbi(bernoulli_costs(X, states, k), log_transitions(pair_counts(states, sequences, k), allowed),
-                      sequences)
-        if np.array_equal(new, states):
-            break
-        states = new
-    return states, bernoulli_costs(X, states, k)[np.arange(len(states)), states]
+    contexts, _ = decode_contexts(X, groups, sequences, starts)
+    action_of = np.array([ACTIONS.index(a) for a in CONTEXTS.values()])
+    cost = bernoulli_costs(X, contexts, len(CONTEXTS))[np.arange(len(contexts)), contexts]
+    return action_of[contexts], cost

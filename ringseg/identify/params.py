@@ -65,6 +65,7 @@ class IdentifyParams:
         group_distance: ``"boolean"`` ([f2, f3], default) or ``"mixed"``, unsupervised mode's distance.
         grammar: ``"viterbi"`` (default): unsupervised mode relabels the six [f2, f3] groups with the
             ring-transfer grammar as a prior on their sequence (:mod:`ringseg.identify.grammar`);
+            ``"search"``: the same from all 720 namings of the groups, the most likely kept (slower);
             ``"off"``: the groups as k-medoids gives them.
         k: the retrieved-list length (None: the occurrences of the most frequent true action,
             known at evaluation time).
