@@ -138,6 +138,20 @@ def test_grammar_decode_keeps_the_most_likely_of_its_starts():
     assert actions.tolist() == action_of[contexts].tolist() and (cost > 0).all()
 
 
+def test_the_starts_in_blocks_give_the_decoding_of_one_block(monkeypatch):
+    import ringseg.identify.grammar as grammar
+
+    truth, sequences = _two_recordings()
+    rng = np.random.default_rng(7)
+    X = ((rng.random((6, 28)) < 0.5)[truth]) ^ (rng.random((len(truth), 28)) < 0.2)
+    groups = rng.permutation(6)[truth]
+    groups[rng.random(len(truth)) < 0.3] = 0
+    whole = decode_contexts(X, groups, sequences)
+    monkeypatch.setattr(grammar, "START_BLOCK_VALUES", 7 * len(truth) * len(CONTEXTS))  # 7 starts a block
+    blocks = decode_contexts(X, groups, sequences)
+    assert blocks[0].tolist() == whole[0].tolist() and blocks[1] == whole[1]
+
+
 def test_unsupervised_classifier_applies_the_grammar_to_six_boolean_groups_only():
     from ringseg.identify.classify import UnsupervisedClassifier
     from ringseg.identify.distance import compute_distances

@@ -97,6 +97,12 @@ def allowed_transitions(states: tuple[str, ...] = ACTIONS, found: bool = True,
     return out
 
 
+#: The most values of one (starts, N, contexts) float array in :func:`decode_contexts` (2^23, 64 MiB):
+#: the EM starts of a long recording go through in blocks of that size; a standard dataset's 720
+#: starts fit in one block.
+START_BLOCK_VALUES = 2 ** 23
+
+
 def context_transitions() -> np.ndarray:
     """(C, C) the allowed transitions between the :data:`CONTEXTS` among found segments."""
     short = {c for c, a in CONTEXTS.items() if a in SHORT_ACTIONS}
@@ -218,12 +224,17 @@ def decode_contexts(X: np.ndarray, groups: np.ndarray, sequences: np.ndarray,
     allowed = context_transitions()
     action_of = np.array([ACTIONS.index(a) for a in CONTEXTS.values()])
     names = namings(groups, sequences, allowed_transitions(found=False))[:starts]  # group -> action
-    keep = np.where(action_of[None, None, :] == names[:, groups][:, :, None], 0.0, -np.log(FLOOR))
-    first = viterbi(keep, log_transitions(np.zeros(allowed.shape), allowed), sequences)
-    decoded = hard_em(X, first, sequences, allowed)
-    ll = log_likelihood(X, decoded, sequences, allowed)
-    best = int(np.argmax(ll))
-    return decoded[best], float(ll[best])
+    flat = log_transitions(np.zeros(allowed.shape), allowed)
+    best_states, best_ll = groups, -np.inf
+    step = max(1, START_BLOCK_VALUES // max(1, len(groups) * len(CONTEXTS)))
+    for lo in range(0, len(names), step):  # starts are independent: a block at a time bounds memory
+        keep = np.where(action_of[None, None, :] == names[lo:lo + step, groups][:, :, None], 0.0, -np.log(FLOOR))
+        decoded = hard_em(X, viterbi(keep, flat, sequences), sequences, allowed)
+        ll = log_likelihood(X, decoded, sequences, allowed)
+        i = int(np.argmax(ll))
+        if ll[i] > best_ll:  # ties: the earlier start, as one argmax over all starts
+            best_states, best_ll = decoded[i], float(ll[i])
+    return best_states, best_ll
 
 
 def grammar_decode(X: np.ndarray, groups: np.ndarray, sequences: np.ndarray,
