@@ -11,6 +11,7 @@ it, :func:`ringseg.io.table.read_label_map`) and ``arm = "both"``.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -29,8 +30,34 @@ SEGMENT_ARM = "both"
 
 
 def _load_kinematics(path: Path) -> np.ndarray:
+    text = path.read_text(encoding="utf-8", errors="replace")
+    data = _parse_table(text)
+    if data is None:
+        data = _parse_lines(path, text)
+    if len(data) < 2:
+        raise InputFileError(path, f"expected at least 2 kinematic samples, got {len(data)}")
+    bad = ~np.isfinite(data).all(axis=1)
+    if bad.any():
+        raise InputFileError(path, f"{int(bad.sum())} lines with NaN or infinite values, first line {np.argmax(bad) + 1}")
+    return data
+
+
+def _parse_table(text: str) -> np.ndarray | None:
+    """The (n, 76) numbers of a well-formed kinematics text by NumPy's reader (the same correctly
+    rounded doubles as ``float``), or None when any line is not 76 numbers."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # an empty text: "input contained no data"
+            data = np.loadtxt(text.splitlines(), dtype=float, comments=None, ndmin=2)
+    except ValueError:
+        return None
+    return data if data.shape[1] == COLUMNS and len(data) >= 2 else None
+
+
+def _parse_lines(path: Path, text: str) -> np.ndarray:
+    """The numbers of a kinematics text line by line, the first malformed line named."""
     rows = []
-    for k, line in enumerate(path.read_text(encoding="utf-8", errors="replace").splitlines(), 1):
+    for k, line in enumerate(text.splitlines(), 1):
         parts = line.split()
         if not parts:
             continue
@@ -40,13 +67,7 @@ def _load_kinematics(path: Path) -> np.ndarray:
             rows.append([float(p) for p in parts])
         except ValueError:
             raise InputFileError(f"{path}: line {k}", "expected numbers only") from None
-    data = np.array(rows)
-    if len(data) < 2:
-        raise InputFileError(path, f"expected at least 2 kinematic samples, got {len(data)}")
-    bad = ~np.isfinite(data).all(axis=1)
-    if bad.any():
-        raise InputFileError(path, f"{int(bad.sum())} lines with NaN or infinite values, first line {np.argmax(bad) + 1}")
-    return data
+    return np.array(rows).reshape(len(rows), COLUMNS)
 
 
 def _load_transcription(path: Path, n: int, label_map: Mapping[str, str] | None = None) -> tuple[Segment, ...]:
