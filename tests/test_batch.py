@@ -21,6 +21,7 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import twin_dataset
 
 from ringseg import batch
 from ringseg.cli import main
@@ -33,13 +34,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 @pytest.fixture(scope="module")
 def dataset(tmp_path_factory) -> Path:
-    """Test C, seed 0: 4 labelled recordings with their scenes."""
-    from ringseg.io import write_recording
-    from twin.dataset import make_dataset
-
-    folder = tmp_path_factory.mktemp("batch") / "test-c"
-    make_dataset("test-c", 0, folder, write_recording)
-    return folder
+    """Test C, seed 0: 4 labelled recordings with their scenes (the run's shared copy; read only)."""
+    return twin_dataset(tmp_path_factory, "test-c", seed=0)
 
 
 @pytest.fixture(scope="module")

@@ -87,8 +87,24 @@ class TwinFluents:
         self.seconds_replay += _time.perf_counter() - t0
 
     def prefetch(self, times: Iterable[float]) -> None:
-        """Replay once, rendering at ``times`` (s) when frames are rendered."""
-        self._replay(sorted(set(float(t) for t in times)) if self.render else [])
+        """Replay once, rendering at ``times`` (s) when frames are rendered (the truth is read from a
+        replay already made)."""
+        if self.render:
+            self._replay(sorted(set(float(t) for t in times)))
+        elif self._result is None:
+            self._replay([])
+
+    def truth_source(self) -> TwinFluents:
+        """The ``--frames truth`` source of the same trace and scene; made once this source has
+        replayed, it reads that replay instead of replaying again (a replay's rings and their
+        statuses are the same bits whether or not it renders frames: a render poses the arms between
+        two samples and puts them back)."""
+        out = TwinFluents.__new__(TwinFluents)
+        out.__dict__.update(self.__dict__)
+        out.render = out.perceives = False
+        out.memory, out._frames, out.frames = StaticMemory(), {}, 0
+        out.seconds_replay = out.seconds_perceive = 0.0
+        return out
 
     def truth(self, t: float) -> ObjectPoses:
         """The twin's true object poses at the last sample at or before ``t`` (s)."""

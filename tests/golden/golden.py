@@ -89,8 +89,9 @@ def compute(folder: Path, names: list[str] | None = None) -> dict[str, dict]:
 
 
 def compute_group(folder: Path, group: str) -> dict[str, dict]:
-    """The summaries of one group of cases (a dataset and frame source, the authors' segments, or
-    JIGSAWS) by library calls: one segmentation serves both modes, as in ``ringseg demo``. The
+    """The summaries of one group of cases (a dataset with both frame sources, the authors' segments,
+    or JIGSAWS) by library calls: one segmentation serves both modes, as in ``ringseg demo``, and the
+    truth reads the twin's replay (:meth:`twin.fluent_source.TwinFluents.truth_source`). The
     numbers are those of ``ringseg evaluate`` on the same input (the golden file is made that way)."""
     import dataclasses
 
@@ -115,26 +116,30 @@ def compute_group(folder: Path, group: str) -> dict[str, dict]:
             ident = identify_authors([read_authors_segments(root / n) for n in ("full", "blue_red")], dataclasses.replace(params, mode=mode))
             out[f"authors/{mode}"] = summary(order_keys(evaluate(ident)))
         return out
+
+    def run(name: str, frames: str, sources: list) -> None:
+        params = IdentifyParams.for_inputs(kind=inputs.kind, frames=frames, n_classes=n_classes)
+        segmented = []
+        for trace, src, trace_name in zip(inputs.traces, sources, inputs.names):
+            segmented.extend(segment_trace(trace, src, params, trace_name))
+        for mode in MODES:
+            ident = identify_segments(segmented, dataclasses.replace(params, mode=mode))
+            out[f"{name}/{mode}"] = summary(order_keys(evaluate(ident)))
+
     if group == "jigsaws-knot-tying":
-        paths, frames = [SHARED / "jigsaws" / "Knot_Tying"], "none"
-    else:
-        kind, frames = group.split("/")
-        paths = [make_datasets(folder, (kind,))[kind]]
-    inputs = load_inputs(paths)
-    n_classes = None
-    if inputs.kind == "jigsaws":
+        inputs = load_inputs([SHARED / "jigsaws" / "Knot_Tying"])
         n_classes = len(class_list([s.action for t in inputs.traces for s in (t.segments or ())]))
-    params = IdentifyParams.for_inputs(kind=inputs.kind, frames=frames, n_classes=n_classes)
-    segmented = []
-    for trace, src, name in zip(inputs.traces, fluent_sources(inputs, frames), inputs.names):
-        segmented.extend(segment_trace(trace, src, params, name))
-    for mode in MODES:
-        ident = identify_segments(segmented, dataclasses.replace(params, mode=mode))
-        out[f"{group}/{mode}"] = summary(order_keys(evaluate(ident)))
+        run(group, "none", [None] * len(inputs.traces))
+        return out
+    inputs, n_classes = load_inputs([make_datasets(folder, (group,))[group]]), None
+    twin = fluent_sources(inputs, "twin")
+    run(f"{group}/twin", "twin", twin)
+    run(f"{group}/truth", "truth", [s.truth_source() for s in twin])
     return out
 
 
-GROUPS = tuple(f"{k}/{f}" for k in DATASETS for f in FRAMES) + ("authors", "jigsaws-knot-tying")
+#: a dataset's group holds both frame sources (the truth from the twin's replay)
+GROUPS = DATASETS + ("authors", "jigsaws-knot-tying")
 
 
 if __name__ == "__main__":
