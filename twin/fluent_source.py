@@ -90,7 +90,7 @@ class TwinFluents:
         """Replay once, rendering at ``times`` (s) when frames are rendered (the truth is read from a
         replay already made)."""
         if self.render:
-            self._replay(sorted(set(float(t) for t in times)))
+            self._replay(sorted({float(t) for t in times}))
         elif self._result is None:
             self._replay([])
 
