@@ -80,9 +80,18 @@ def write_ros1_bag(path: Path, topics: dict) -> Path:
     return path
 
 
+def _group(item) -> str:
+    mark = item.get_closest_marker("xdist_group")
+    return mark.kwargs.get("name", mark.args[0] if mark.args else "default")
+
+
 def pytest_collection_modifyitems(config, items):
     """Under pytest-xdist's ``loadgroup``, a test file's tests share one worker (their module
-    fixtures are made once) unless a test names its own ``xdist_group``."""
+    fixtures are made once) unless a test names its own ``xdist_group``. The groups holding a test
+    marked ``slow`` come first: the workers take groups in this order (``--no-loadscope-reorder``),
+    so the long ones start at once and the short ones fill in at the end."""
     for item in items:
         if item.get_closest_marker("xdist_group") is None:
             item.add_marker(pytest.mark.xdist_group(item.module.__name__))
+    slow = {_group(item) for item in items if item.get_closest_marker("slow")}
+    items.sort(key=lambda item: _group(item) not in slow)

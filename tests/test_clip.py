@@ -147,6 +147,7 @@ def test_layered_fixed_views_equal_whole_renders(made):
             assert (np.abs(layered.astype(int) - whole).max(axis=-1) > 0).mean() < 0.002
 
 
+@pytest.mark.slow
 @pytest.mark.browser
 def test_the_gallery_plays_offline_in_chromium(made):
     need_chromium()

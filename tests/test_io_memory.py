@@ -58,6 +58,7 @@ def _peak_and_arrays(path) -> tuple[int, int]:
     return peak, _array_bytes(trace)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["run.bag", "run.mcap", "run.csv"])
 def test_reading_memory_grows_like_the_arrays(tmp_path, monkeypatch, name):
     from ringseg.io import csvtrace, decode

@@ -61,6 +61,7 @@ def _rows(path: Path) -> list[dict]:
     return [json.loads(line) for line in text.splitlines()]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["mcap", "folder"])
 def test_watch_follows_a_recording_written_by_another_process(reference, tmp_path, kind):
     rate, seconds = 4.0, 12.0
@@ -115,6 +116,7 @@ def _truncated(reference: Path, tmp_path: Path, keep: float) -> Path:
     return part
 
 
+@pytest.mark.slow
 def test_watch_stops_when_the_source_is_idle_and_on_ctrl_c(reference, tmp_path):
     part = _truncated(reference, tmp_path, 0.7)
     out = tmp_path / "idle.jsonl"

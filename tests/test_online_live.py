@@ -30,6 +30,7 @@ return out;
 """
 
 
+@pytest.mark.slow
 def test_live_labels_change_in_the_page_during_playback(tmp_path):
     from ringseg.io.writers import write_recording
     from twin.example import example_trace

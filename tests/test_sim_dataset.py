@@ -50,6 +50,7 @@ def test_simulate_rejects_bad_options(tmp_path, capsys):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_dataset_test_c(tmp_path, capsys):
     out = tmp_path / "c"
     assert main(["dataset", "test-c", "--seed", "1", "--out", str(out)]) == 0

@@ -94,6 +94,7 @@ def test_the_autonomous_profile_replays_without_human_variability():
     assert not np.any(mo.tremor(1000, 100.0, robot, rng))
 
 
+@pytest.mark.slow
 def test_test_a_durations_match_the_paper(tmp_path_factory):
     """Paper, Test A: gripper actions and extract 1.05 +- 1.09 s, moves 3.69 +- 2.90 s (means within 25 %).
     The executions are those of ``ringseg dataset test-a --seed 0`` (the twin's labels beside each)."""

@@ -51,6 +51,7 @@ def _finite(obj) -> bool:
     return True
 
 
+@pytest.mark.slow
 def test_skills_json_against_a_reference(against_reference):
     out = json.loads((against_reference / "skills.json").read_text())
     assert out["reference"]["kind"] == "given"

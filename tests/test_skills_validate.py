@@ -77,6 +77,7 @@ def test_too_few_rated_executions(task):
         validate(skills, ratings)
 
 
+@pytest.mark.slow
 def test_knot_tying_ratings(shared, tmp_path, capsys):
     folder = shared("jigsaws", "Knot_Tying")
     assert main(["skills", str(folder), "--out", str(tmp_path), "--validate"]) == 0

@@ -271,6 +271,7 @@ def test_actions_of_both_arms_are_each_tracks_truth():
     assert [len(t.truth) for t in tracks] == [5, 5]
 
 
+@pytest.mark.slow
 def test_jigsaws_trials_stay_one_timeline_by_default(tmp_path, shared):
     import json
 
