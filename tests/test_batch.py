@@ -162,12 +162,11 @@ def _alive(pid: int) -> bool:
 
 
 def _replays(process) -> bool:
-    """Whether ``process`` (psutil) has loaded PyBullet: a worker at work on a twin recording."""
-    import psutil
-
+    """Whether ``process`` (psutil) has loaded PyBullet: a worker at work on a twin recording (its
+    memory map lists PyBullet's library; /proc/PID/maps is read, not the slower per-mapping smaps)."""
     try:
-        return any("pybullet" in m.path for m in process.memory_maps())
-    except psutil.Error:
+        return "pybullet" in Path(f"/proc/{process.pid}/maps").read_text()
+    except OSError:
         return False
 
 
