@@ -61,29 +61,16 @@ def test_jaw_events_are_each_closing_and_opening():
     assert len(ev) == 2 and abs(ev[0] - 3.33) < 0.05 and abs(ev[1] - 6.33) < 0.05
 
 
-def test_jaw_anchors_are_kept_over_stronger_candidates_nearby():
-    sig = jaw_signature([(3.0, 6.0)])
-    v = sig.values.copy()
-    v[:, 0] += minimum_jerk(sig.time, 6.6, 8.0, 0.0, 0.05)  # a large move starting 0.3 s after the opening
-    sig = Signature(sig.time, v, sig.arms)
-    plain = segment_signature(sig, params=SegmentationParams())
-    anchored = segment_signature(sig, params=SegmentationParams(anchors="jaw"))
-    events = events_of(sig)
-    assert all(np.min(np.abs(anchored.changepoints - e)) < 1e-9 for e in events)
-    assert not all(np.min(np.abs(plain.changepoints - e)) < 1e-9 for e in events)
-    assert len(anchored.changepoints) == 3  # closing, opening, the move's stop: 4 segments
-
-
 def test_jaw_events_alone_cut_a_still_trace_into_their_count_plus_one():
     sig = jaw_signature([(2.0, 4.0), (6.5, 9.0)])
-    seg = segment_signature(sig, params=SegmentationParams(anchors="jaw"))
+    seg = segment_signature(sig, params=SegmentationParams(anchors="jaw-only"))
     assert len(seg.bounds()) == 5
     assert np.allclose(seg.changepoints, events_of(sig))
 
 
 def test_only_recordings_without_a_camera_are_anchored():
-    assert IdentifyParams.for_inputs(frames="kinematic").segmentation.anchors == "jaw"
-    assert IdentifyParams.for_inputs(kind="jigsaws", frames="none").segmentation.anchors == "jaw"
+    assert IdentifyParams.for_inputs(frames="kinematic").segmentation.anchors == "jaw-only"
+    assert IdentifyParams.for_inputs(kind="jigsaws", frames="none").segmentation.anchors == "jaw-only"
     for frames in ("twin", "truth", "recorded"):
         assert IdentifyParams.for_inputs(frames=frames).segmentation.anchors == "none"
     assert IdentifyParams.for_inputs(frames="none", preset="paper").segmentation.anchors == "none"
@@ -94,7 +81,7 @@ def test_jaw_only_anchors_drop_the_motion_candidates_where_a_jaw_moves():
     v = sig.values.copy()
     v[:, 0] += minimum_jerk(sig.time, 7.5, 9.5, 0.0, 0.05)  # a large move 1.2 s after the opening
     moved = Signature(sig.time, v, sig.arms)
-    both = segment_signature(moved, params=SegmentationParams(anchors="jaw"))
+    both = segment_signature(moved, params=SegmentationParams())
     alone = segment_signature(moved, params=SegmentationParams(anchors="jaw-only"))
     assert len(both.bounds()) > 3
     assert len(alone.bounds()) == 3 and np.allclose(alone.changepoints, events_of(moved))

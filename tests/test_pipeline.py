@@ -242,7 +242,7 @@ def test_for_inputs_decides_from_the_inputs_and_keeps_the_users_changes():
     plain = IdentifyParams.for_inputs()
     assert (plain.split, plain.group_distance) == ("none", "mixed")  # kinematics only: f3 alone would be short's
     seen = IdentifyParams.for_inputs(kind="dataset", frames="twin")
-    assert _differ(plain, seen) == {"split", "group_distance", "segmentation.anchors"}  # no camera: jaw anchors
+    assert _differ(plain, seen) == {"split", "group_distance", "segmentation.anchors", "sequence"}  # no camera: jaw anchors, the sequence prior
     assert (seen.split, seen.group_distance) == ("auto", "boolean")
     assert seen == IdentifyParams()  # with fluents: the dataclasses' defaults
     authors = IdentifyParams.for_inputs(kind="authors")  # pre-cut segments carry fluents
@@ -277,7 +277,7 @@ def test_paper_preset_is_the_papers_literal_reading(dataset):
     for frames in ("none", "truth"):
         ours, paper = IdentifyParams.for_inputs(frames=frames), IdentifyParams.for_inputs(frames=frames, preset="paper")
         assert _differ(ours, paper) == {"segmentation.placement", "segmentation.spacing", "segmentation.speed_gate",
-                                        "seeds"} | ({"segmentation.anchors"} if frames == "none" else set())
+                                        "seeds"} | ({"segmentation.anchors", "sequence"} if frames == "none" else set())
         assert (paper.segmentation.placement, paper.segmentation.spacing, paper.segmentation.speed_gate,
                 paper.seeds) == ("peak", "strongest", 0.0, "first")
     traces, sources = dataset

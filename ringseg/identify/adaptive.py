@@ -3,7 +3,7 @@
 :func:`jaw_events`: the times each jaw closes or opens, by the hysteresis rule of
 :func:`ringseg.fluents.kinematic.jaw_closed` on the recording's own jaw range (no constant of a
 task's). A grasp or a release is where a manipulation starts or ends, so with
-``SegmentationParams.anchors="jaw"`` each is a changepoint the spacing rule keeps. With
+``SegmentationParams.anchors="jaw-only"`` the events are the changepoints' candidates. With
 ``min_dwell_s``, a state the jaw leaves again sooner (a blip: closed and reopened, or opened and
 closed, within the shortest action) changes nothing that lasts, and both its events are dropped.
 """

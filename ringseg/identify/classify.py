@@ -29,6 +29,7 @@ from ringseg.core.errors import ParameterError
 from ringseg.core.model import ACTIONS, SHORT_ACTIONS
 from ringseg.identify.distance import Distances
 from ringseg.identify.grammar import grammar_decode
+from ringseg.identify.sequence_prior import reference_log_transitions, sequence_decode
 
 
 def split_short(durations: np.ndarray, method: str | float = "otsu", still: np.ndarray | None = None) -> np.ndarray:
@@ -119,17 +120,28 @@ class PrototypeClassifier:
             short classes' seeds on [f2, f3], a long one with the long classes' seeds on the mixed
             distance; ``"seed"``: every segment is compared with every seed, on [f2, f3] for the
             seeds of short classes and on the mixed distance for the others (no segment split).
+        sequence: ``"viterbi"``: the labels are decoded on each timeline with the reference
+            execution's action sequence as a prior (:mod:`ringseg.identify.sequence_prior`), when
+            :meth:`fit` is given the timelines and that sequence; ``"off"``: each segment's nearest seed.
     """
 
     def __init__(self, k: int | None = None, features: str = "f1f2f3",
-                 short_classes: Sequence[str] = tuple(sorted(SHORT_ACTIONS)), split_by: str = "segment"):
+                 short_classes: Sequence[str] = tuple(sorted(SHORT_ACTIONS)), split_by: str = "segment",
+                 sequence: str = "off"):
+        self.sequence = sequence
         self.split_by = split_by
         self.k = k
         self.features = features
         self.short_classes = short_classes
 
-    def fit(self, distances: Distances, short: np.ndarray, seeds: Mapping[str, int]) -> "PrototypeClassifier":
-        """Assign each of the N segments to its nearest seed (``seeds``: class -> segment index)."""
+    def fit(self, distances: Distances, short: np.ndarray, seeds: Mapping[str, int],
+            timelines: Sequence[int] | None = None,
+            reference: tuple[Sequence[Sequence[str]], int] | None = None) -> "PrototypeClassifier":
+        """Assign each of the N segments to its nearest seed (``seeds``: class -> segment index).
+
+        The sequence prior needs ``timelines``, (N,) the timeline each segment is on (one timeline's
+        segments consecutive, in time order), and ``reference``: (the reference execution's true
+        class sequence on each of its timelines, its number of found segments)."""
         n = len(distances.euclidean)
         if not seeds:
             raise ParameterError("seeds", "prototype mode needs at least one seed segment")
@@ -151,7 +163,13 @@ class PrototypeClassifier:
             allowed = is_short_class[None, :] == short[:, None]
             allowed |= ~allowed.any(axis=1, keepdims=True)  # no seed of the segment's kind: all seeds
             D = np.where(allowed, D, np.inf)
-        j = np.argmin(_zscored(D), axis=1)
+        Z = _zscored(D)
+        j = np.argmin(Z, axis=1)
+        if self.sequence == "viterbi" and timelines is not None and reference is not None:
+            index = {c: i for i, c in enumerate(classes)}
+            log_trans = reference_log_transitions([[index[a] for a in s if a in index] for s in reference[0]],
+                                                  len(classes), reference[1])
+            j = sequence_decode(Z, log_trans, timelines, {int(i): a for a, i in enumerate(seed_idx)})
         j[seed_idx] = np.arange(len(classes))  # a seed is labelled: it keeps its own class
         labels = np.array([classes[x] for x in j], dtype=object)
         dist = D[np.arange(n), j]

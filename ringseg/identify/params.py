@@ -10,6 +10,7 @@ from ringseg.core.errors import ParameterError
 from ringseg.identify.classify import GRAMMARS, GROUP_DISTANCES
 from ringseg.identify.features import FeatureParams
 from ringseg.identify.segmentation import SegmentationParams, check_choice
+from ringseg.identify.sequence_prior import SEQUENCE_PRIORS
 
 MODES = ("prototype", "unsupervised")
 SEED_CHOICES = ("medoid", "first")
@@ -24,17 +25,18 @@ FRAME_SOURCES = ("recorded", "twin", "truth", "kinematic", "none")
 #: Named presets: the fields each sets, by name (see :meth:`IdentifyParams.for_inputs`).
 #: ``"paper"`` is the paper's literal reading: a changepoint at its |d2| peak, a cluster of peaks
 #: closer than the spacing keeps its strongest, each action's seed its first occurrence (and no
-#: speed gate, which needs motion placement).
+#: speed gate, which needs motion placement; no jaw anchors and no sequence prior).
 PRESETS: dict[str, dict[str, Any]] = {
     "default": {},
-    "paper": {"placement": "peak", "spacing": "strongest", "seeds": "first", "anchors": "none"},
+    "paper": {"placement": "peak", "spacing": "strongest", "seeds": "first", "anchors": "none", "sequence": "off"},
 }
 
 #: What prototype mode says about its use of labels (in result.json and evaluate's output).
 PROTOTYPE_NOTE = ("prototype mode uses the labels of the reference execution only, to pick one seed segment "
                   "per action: the medoid of that action's segments there (seeds='medoid', the default) or "
                   "its first occurrence (seeds='first'); an action the reference lacks takes its first "
-                  "occurrence in the dataset; no other label is used")
+                  "occurrence in the dataset; with sequence='viterbi' (the default without a camera) the order of "
+                  "the reference's labels is a prior on each timeline's sequence of actions; no other label is used")
 UNSUPERVISED_NOTE = "unsupervised mode uses no labels; groups are named by the best one-to-one matching to the true actions"
 
 
@@ -66,6 +68,10 @@ class IdentifyParams:
         grammar: ``"viterbi"`` (default): unsupervised mode relabels the six [f2, f3] groups with the
             ring-transfer grammar as a prior on their sequence (:mod:`ringseg.identify.grammar`);
             ``"off"``: the groups as k-medoids gives them.
+        sequence: ``"viterbi"``: prototype mode decodes each timeline's labels with the reference
+            execution's action sequence as a prior (:mod:`ringseg.identify.sequence_prior`; the
+            reference's labels, the ones its seeds read), set by :meth:`for_inputs` where no camera
+            gives fluents; ``"off"`` (default): each segment's nearest seed.
         k: the retrieved-list length (None: the occurrences of the most frequent true action,
             known at evaluation time).
     """
@@ -80,6 +86,7 @@ class IdentifyParams:
     n_clusters_short: int = 3
     group_distance: str = "boolean"
     grammar: str = "viterbi"
+    sequence: str = "off"
     k: int | None = None
 
     @classmethod
@@ -97,7 +104,13 @@ class IdentifyParams:
         JIGSAWS gestures belong to both hands, so its tracks are ``"joint"`` (a per-arm track would
         have no action of its own); ``n_classes`` (a vocabulary other than ring transfer's six
         actions) makes that many unsupervised groups. Without a camera (``frames`` ``"kinematic"``
-        or ``"none"``) the jaw's closings and openings anchor the changepoints (``anchors="jaw"``).
+        or ``"none"``) the jaw's lasting closings and openings are the changepoints' candidates
+        (``anchors="jaw-only"``): the jaw's is the one semantic state the kinematics give, and the
+        fluent rule keeps a changepoint only where the semantic state changes. There, too, prototype
+        mode decodes with the reference's action sequence (``sequence="viterbi"``): its segments
+        carry no scene state, and the reference's order is the one knowledge of it; with a camera
+        (or the authors' annotated fluents) f2 names the state each action acts in, and a sequence
+        prior could only override it where an execution departs from the reference's order.
         The speed gate is on (its default) only with ``placement="motion"``.
         """
         check_choice("kind", kind, INPUT_KINDS)
@@ -109,7 +122,9 @@ class IdentifyParams:
         if kind == "jigsaws":
             flat["tracks"] = "joint"
         if frames in ("kinematic", "none"):
-            flat["anchors"] = "jaw"
+            flat["anchors"] = "jaw-only"
+            if kind != "authors":
+                flat["sequence"] = "viterbi"
         if n_classes is not None:
             flat.update(n_clusters_long=n_classes, n_clusters_short=0)
         flat.update(PRESETS[preset])
@@ -142,6 +157,7 @@ class IdentifyParams:
         check_choice("seeds", self.seeds, SEED_CHOICES)
         check_choice("group_distance", self.group_distance, GROUP_DISTANCES)
         check_choice("grammar", self.grammar, GRAMMARS)
+        check_choice("sequence", self.sequence, SEQUENCE_PRIORS)
         if self.reference < 0:
             raise ParameterError("reference", f"expected an execution index >= 0, got {self.reference}")
 

@@ -188,13 +188,16 @@ def _natural(name: str) -> tuple:
 
 def classify(features: SegmentFeatures, distances: Distances, short: np.ndarray, params: IdentifyParams,
              kind: str, truth: Sequence[str | None], execution: Sequence[int], classes: Sequence[str],
-             sequences: Sequence[int] | None = None) -> Classification:
+             sequences: Sequence[int] | None = None,
+             reference: tuple[Sequence[Sequence[str]], int] | None = None) -> Classification:
     """One classification (``kind``: ``"f1f2f3"`` ours or ``"f1"`` baseline) in ``params.mode``.
 
     ``truth`` is read only for the seeds (prototype mode: see :func:`ringseg.identify.classify.reference_seeds`;
     the reference execution's labels, a fallback's when the reference lacks an action) and, in
     unsupervised mode, to name the groups (where it is None the group keeps ``group<id>``).
-    ``sequences``: (N,) the track each segment is on (the timelines of the grammar prior).
+    ``sequences``: (N,) the track each segment is on (the timelines of the grammar and sequence priors);
+    ``reference``: the reference execution's true action sequence per track and its number of found
+    segments (prototype mode's sequence prior, ``params.sequence``).
     """
     if params.mode == "prototype":
         ref = [lab if e == params.reference else None for lab, e in zip(truth, execution)]
@@ -206,8 +209,9 @@ def classify(features: SegmentFeatures, distances: Distances, short: np.ndarray,
                                 [c for c in classes if c], _seed_distance(distances, kind, params.seeds))
         clf = PrototypeClassifier(k=params.k, features=kind,
                                   short_classes=[c for c in classes if c in SHORT_ACTIONS],
-                                  split_by="seed" if params.split in ("seed", "auto") else "segment")
-        clf.fit(distances, short, seeds)
+                                  split_by="seed" if params.split in ("seed", "auto") else "segment",
+                                  sequence=params.sequence)
+        clf.fit(distances, short, seeds, sequences, reference)
         return Classification(list(clf.labels_), clf.distance_, dict(clf.ranking_), seeds=seeds)
     clf_u = UnsupervisedClassifier(params.n_clusters_long, params.n_clusters_short, kind, params.group_distance,
                                    params.grammar)
@@ -264,10 +268,19 @@ def _classify_all(params: IdentifyParams, traces: list, feats: SegmentFeatures, 
     short = split_segments(feats, params.split)
     classes = class_list(truth)
     sequences = [i for i, t in enumerate(traces) for _ in t.bounds]
-    ours = classify(feats, dist, short, params, "f1f2f3", truth, execution, classes, sequences)
+    ours = classify(feats, dist, short, params, "f1f2f3", truth, execution, classes, sequences,
+                    reference_sequence(traces, execution, params.reference))
     seconds = _time.perf_counter() - t0  # ours only: the baseline is not part of identification
     base = classify(feats, dist, short, params, "f1", truth, execution, classes)
     return Identification(params, traces, feats, dist, short, ours, base, truth, classes, seconds)
+
+
+def reference_sequence(traces: Sequence[TraceSegments], execution: Sequence[int],
+                       reference: int) -> tuple[list[list[str]], int]:
+    """The reference execution's true action sequence on each of its tracks (time order) and its
+    number of found segments (``execution``: (N,) each segment's recording)."""
+    ref = [t for e, t in zip(executions(traces), traces) if e == reference]
+    return [[s[2] for s in sorted(t.truth or ())] for t in ref], sum(1 for e in execution if e == reference)
 
 
 def identify(traces: Sequence[Trace], sources: Sequence[FluentSource | None], params: IdentifyParams | None = None,

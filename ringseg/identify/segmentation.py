@@ -58,10 +58,9 @@ MERGES: tuple[str, ...] = ("off", "similar", "fluents")
 #: ``"ruptures"``, the peer (:mod:`ringseg.identify.peer`); the fluent filter follows both.
 SEGMENTERS: tuple[str, ...] = ("algorithm1", "ruptures")
 
-#: Changepoints that the spacing rule always keeps: ``"none"`` (the paper's), ``"jaw"``, the
-#: recording's jaw closings and openings (:mod:`ringseg.identify.adaptive`), or ``"jaw-only"``, the
-#: jaw's lasting state changes alone (no |d2| candidate where a jaw closes or opens at all).
-ANCHORS: tuple[str, ...] = ("none", "jaw", "jaw-only")
+#: Where the changepoints' candidates come from: ``"none"``, Algorithm 1's |d2| peaks (the paper's), or
+#: ``"jaw-only"``, the recording's lasting jaw closings and openings alone (:mod:`ringseg.identify.adaptive`).
+ANCHORS: tuple[str, ...] = ("none", "jaw-only")
 
 #: Which timelines a trace is segmented on (see SegmentationParams and :mod:`ringseg.identify.tracks`).
 TRACKS: tuple[str, ...] = ("auto", "joint", "apart")
@@ -113,14 +112,12 @@ class SegmentationParams:
         merge: after the fluent filter, merge adjacent segments whose mean signatures are closer
             than the recording's median within-segment spread (:data:`MERGES`,
             :mod:`ringseg.identify.merge`); ``"off"`` by default.
-        anchors: :data:`ANCHORS`; ``"jaw"``: every jaw closing and opening
-            (:func:`ringseg.identify.adaptive.jaw_events`) is a candidate heavier than all the
-            others together, so the spacing rule keeps it (two closer than ``min_spacing_s``: one).
-            ``IdentifyParams.for_inputs`` sets it where no camera gives fluents. ``"jaw-only"``:
-            where the jaws give an event, the events are the only candidates (the kinematic
-            fluents change only there), less the blips: a jaw state left again within
-            ``min_spacing_s`` (the shortest action) drops both its events; a trace without an
-            event keeps Algorithm 1's candidates.
+        anchors: :data:`ANCHORS`; ``"jaw-only"``: where the jaws give an event
+            (:func:`ringseg.identify.adaptive.jaw_events`), the events are the only candidates (the
+            kinematic fluents change only there), less the blips: a jaw state left again within
+            ``min_spacing_s`` (the shortest action) drops both its events; a trace without an event
+            keeps Algorithm 1's candidates. ``IdentifyParams.for_inputs`` sets it where no camera
+            gives fluents.
         segmenter: :data:`SEGMENTERS`; ``"ruptures"`` replaces the candidates and the spacing rule by
             BIC-penalised PELT (:mod:`ringseg.identify.peer`), for comparison.
     """
@@ -281,13 +278,12 @@ def segment_signature(signature: Signature, fluents_at: FluentSource | None = No
         speeds = tool_speeds(time, signature.values, params.cutoff_hz, params.filter_order)
     idx, strength = candidate_peaks(d2, params, active, velocity, speeds)
     cand = time[idx]
-    if params.anchors != "none":
+    if params.anchors == "jaw-only":
         jaws = range(7, filtered.shape[1], 8)  # the low-passed jaws back in rad (preprocess divides by max |jaw|)
-        dwell = params.min_spacing_s if params.anchors == "jaw-only" else 0.0
-        events = jaw_events(time, [filtered[:, j] * np.abs(signature.values[:, j]).max() for j in jaws], dwell)
-        if params.anchors == "jaw-only" and len(events):
-            cand, strength = cand[:0], strength[:0]
-        cand, strength = np.r_[cand, events], np.r_[strength, np.full(len(events), strength.sum() + 1.0)]
+        events = jaw_events(time, [filtered[:, j] * np.abs(signature.values[:, j]).max() for j in jaws],
+                            params.min_spacing_s)
+        if len(events):
+            cand, strength = events, np.ones(len(events))
     spaced = space_candidates(cand, float(time[0]), float(time[-1]), params, strength)
     if params.segmenter == "ruptures":
         spaced = ruptures_changepoints(time, normalised(signature.values), filtered, active, params.min_spacing_s)
