@@ -13,6 +13,11 @@ from conftest import twin_dataset
 from ringseg.cli import main
 
 
+#: The camera's fluents (the twin's true poses): the paper's segmentation, no sequence prior (a
+#: result.json reference holds its seeds' labels only, not its action sequence).
+FRAMES = ("--frames", "truth")
+
+
 @pytest.fixture(scope="module")
 def test_c(tmp_path_factory):
     return twin_dataset(tmp_path_factory, "test-c", seed=0)
@@ -30,8 +35,8 @@ def _segments(res):
 def test_reference_recording_reproduces_the_dataset_classification(test_c, tmp_path):
     first, *others = _bags(test_c)
     whole, ref = tmp_path / "whole.json", tmp_path / "ref.json"
-    assert main(["identify", str(test_c), "--out", str(whole)]) == 0
-    assert main(["identify", *others, "--reference", first, "--out", str(ref)]) == 0
+    assert main(["identify", str(test_c), "--out", str(whole), *FRAMES]) == 0
+    assert main(["identify", *others, "--reference", first, "--out", str(ref), *FRAMES]) == 0
     a, b = json.loads(whole.read_text()), json.loads(ref.read_text())
     assert _segments(a) == _segments(b) and len(b["segments"]) > 40   # labels and distances agree
     assert a["seeds"] == b["seeds"] and b["reference"] == [first]
@@ -51,9 +56,9 @@ def test_evaluate_with_a_reference_gives_the_figures_of_evaluate(test_c, tmp_pat
 def test_reference_from_a_dataset_folder_and_from_a_result(test_c, tmp_path):
     first, *others = _bags(test_c)
     by_rec, by_ds, by_res = (tmp_path / f"{n}.json" for n in ("rec", "ds", "res"))
-    assert main(["identify", *others, "--reference", first, "--out", str(by_rec)]) == 0
-    assert main(["identify", *others, "--reference", str(test_c), "--out", str(by_ds)]) == 0
-    assert main(["identify", *others, "--reference", str(by_rec), "--out", str(by_res)]) == 0
+    assert main(["identify", *others, "--reference", first, "--out", str(by_rec), *FRAMES]) == 0
+    assert main(["identify", *others, "--reference", str(test_c), "--out", str(by_ds), *FRAMES]) == 0
+    assert main(["identify", *others, "--reference", str(by_rec), "--out", str(by_res), *FRAMES]) == 0
     want = _segments(json.loads(by_rec.read_text()))
     assert _segments(json.loads(by_ds.read_text())) == want
     got = json.loads(by_res.read_text())   # labelled by the earlier result: the same seeds, the same labels
@@ -62,7 +67,7 @@ def test_reference_from_a_dataset_folder_and_from_a_result(test_c, tmp_path):
 
 def test_index_still_names_an_execution(test_c, tmp_path):
     out = tmp_path / "r.json"
-    assert main(["identify", str(test_c), "--reference", "1", "--out", str(out)]) == 0
+    assert main(["identify", str(test_c), "--reference", "1", "--out", str(out), *FRAMES]) == 0
     res = json.loads(out.read_text())
     assert {s["recording"] for s in res["seeds"].values()} == {_bags(test_c)[1]}
 
