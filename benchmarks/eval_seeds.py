@@ -9,7 +9,7 @@ deviation beside the paper's figures. ``--preset paper`` runs the paper's litera
 (see :data:`ringseg.identify.params.PRESETS`).
 
 Run: ``python benchmarks/eval_seeds.py [--seeds 0-7] [--tests test-a,test-b,test-c] [--frames truth|twin|kinematic]
-[--mode prototype|unsupervised] [--grammar viterbi|search|off] [--preset default|paper] [--tracks auto|joint|apart] [--operator autonomous]
+[--mode prototype|unsupervised] [--grammar search|off] [--preset default|paper] [--tracks auto|joint|apart] [--operator autonomous]
 [--json out.json] [--plot seeds.png] [--workers N | --scheduler tcp://host:port]``. ``--plot``: every seed's
 F1 (ours and f1-only) and matching score per test beside the paper's. Each (test, seed) is one task
 (:mod:`ringseg.batch`): on a local cluster of one process per core by default, in this process with

@@ -165,10 +165,10 @@ def test_unsupervised_classifier_applies_the_grammar_to_six_boolean_groups_only(
     feats = SegmentFeatures(f1=rng.normal(size=(n, 96)), f2=X[:, :12], f3=X[:, 12:], duration=np.ones(n),
                             acting=np.ones((n, 2), bool))
     d = compute_distances(feats)
-    on = UnsupervisedClassifier(grammar="viterbi").fit(d, feats.booleans, sequences)
+    on = UnsupervisedClassifier(grammar="search").fit(d, feats.booleans, sequences)
     assert on.labels_.tolist() == truth.tolist()  # the grammar names the groups: ids are action indices
     off = UnsupervisedClassifier(grammar="off").fit(d, feats.booleans, sequences)
     assert len(set(off.labels_.tolist())) == 6 and off.labels_.tolist() != truth.tolist()
     assert all(on.labels_[m] == g for g, m in on.medoids_.items())
     # without the timelines there is no sequence to decode
-    assert UnsupervisedClassifier(grammar="viterbi").fit(d).labels_.tolist() == off.labels_.tolist()
+    assert UnsupervisedClassifier(grammar="search").fit(d).labels_.tolist() == off.labels_.tolist()

@@ -65,6 +65,22 @@ def test_reference_from_a_dataset_folder_and_from_a_result(test_c, tmp_path):
     assert [s[3] for s in _segments(got) if s[0] != first] == [s[3] for s in want if s[0] != first]
 
 
+def test_a_result_as_reference_gives_seeds_and_no_sequence_prior(test_c, tmp_path):
+    from dataclasses import replace
+
+    from ringseg.identify.params import IdentifyParams
+    from ringseg.identify.reference import reference_params
+    from ringseg.io.reference import read_reference
+
+    first, *others = _bags(test_c)
+    res = tmp_path / "res.json"
+    assert main(["identify", others[0], "--reference", first, "--out", str(res), *FRAMES]) == 0
+    assert read_reference(res).seeds_only and not read_reference(first).seeds_only
+    with_prior = replace(IdentifyParams(), sequence="viterbi")
+    assert reference_params(with_prior, seeds_only=True).sequence == "off"  # the seeds' order is no sequence
+    assert reference_params(with_prior).sequence == "viterbi"
+
+
 def test_index_still_names_an_execution(test_c, tmp_path):
     out = tmp_path / "r.json"
     assert main(["identify", str(test_c), "--reference", "1", "--out", str(out), *FRAMES]) == 0

@@ -119,7 +119,7 @@ def run_identification(args: argparse.Namespace, inputs, params: IdentifyParams,
     ref_sources = fluent_sources(Inputs("recordings", ref.traces, ref.names, [ref.path]), args.frames, args.scene)
     notes.append(f"seeds from the reference {ref_path} ({', '.join(ref.names)}), classified with the inputs")
     ident = identify_with_reference(ref.traces, ref_sources, ref.names, inputs.traces, sources, inputs.names,
-                                    params, on_trace=on_trace)
+                                    params, on_trace=on_trace, seeds_only=ref.seeds_only)
     return ident, ref.names, notes
 
 

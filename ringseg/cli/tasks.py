@@ -83,5 +83,5 @@ def identify_recordings(args: argparse.Namespace, paths: list[str], params: Any,
         return Identified(identify_segments(tracks, params), [], notes, sources, inputs)
     notes.append(f"seeds from the reference {ref_path} ({', '.join(ref.names)}), classified with the inputs")
     ref_tracks = [t for s in done.results[:k] for t in s.traces]
-    return Identified(identify_segments(ref_tracks + tracks, reference_params(params)), ref.names, notes, sources,
+    return Identified(identify_segments(ref_tracks + tracks, reference_params(params, ref.seeds_only)), ref.names, notes, sources,
                       inputs)

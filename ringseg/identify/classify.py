@@ -235,24 +235,24 @@ def k_medoids(D, k: int) -> np.ndarray:
 #: The distances :class:`UnsupervisedClassifier` groups segments on.
 GROUP_DISTANCES: tuple[str, ...] = ("boolean", "mixed")
 #: Unsupervised mode's prior on the sequence of groups (:mod:`ringseg.identify.grammar`), or none:
-#: ``"viterbi"`` one EM start (the grammar's own naming of the groups), ``"search"`` all 720 namings.
-GRAMMARS: tuple[str, ...] = ("viterbi", "search", "off")
+#: ``"search"``: hard EM from every naming of the groups, the most likely decoding kept.
+GRAMMARS: tuple[str, ...] = ("search", "off")
 
 
 class UnsupervisedClassifier:
     """k-medoids (:func:`pam`) of all segments on a precomputed distance, medoids as prototypes; no labels.
 
-    With ``grammar="viterbi"`` or ``"search"`` and six [f2, f3] groups, the groups are relabelled by
+    With ``grammar="search"`` and six [f2, f3] groups, the groups are relabelled by
     :func:`ringseg.identify.grammar.grammar_decode` (the ring-transfer grammar as a prior on each
-    timeline's sequence of groups; hard EM from the grammar's own naming of the groups, or from every
-    naming with the most likely decoding kept); a segment's distance is then its emission cost.
+    timeline's sequence of groups; hard EM from every naming of the groups, the most likely decoding
+    kept); a segment's distance is then its emission cost.
 
     Args:
         n_clusters_long, n_clusters_short: the groups are ``n_clusters_long + n_clusters_short``
             (ring transfer: 3 + 3, long and short actions).
         features: ``"f1f2f3"`` or ``"f1"`` (baseline: grouped on f1).
         distance: ``"boolean"`` (default: [f2, f3]) or ``"mixed"``, the distance ``"f1f2f3"`` groups on.
-        grammar: ``"viterbi"``, ``"search"`` or ``"off"`` (:data:`GRAMMARS`).
+        grammar: ``"search"`` or ``"off"`` (:data:`GRAMMARS`).
     """
 
     def __init__(self, n_clusters_long: int = 3, n_clusters_short: int = 3, features: str = "f1f2f3",
@@ -285,8 +285,7 @@ class UnsupervisedClassifier:
             dist[members] = D[members, m]
             medoids[g] = int(m)
         if self._grammar_applies(labels, booleans, sequences):
-            labels, dist = grammar_decode(np.asarray(booleans, dtype=bool), labels, np.asarray(sequences),
-                                          starts=None if self.grammar == "search" else 1)
+            labels, dist = grammar_decode(np.asarray(booleans, dtype=bool), labels, np.asarray(sequences))
             medoids = {g: int(np.flatnonzero(labels == g)[np.argmin(dist[labels == g])]) for g in np.unique(labels)}
         self.labels_ = labels
         self.distance_ = dist

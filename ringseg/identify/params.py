@@ -65,10 +65,10 @@ class IdentifyParams:
         n_clusters_long, n_clusters_short: unsupervised mode groups all segments into their sum
             (ring transfer: 3 + 3), see :class:`ringseg.identify.classify.UnsupervisedClassifier`.
         group_distance: ``"boolean"`` ([f2, f3], default) or ``"mixed"``, unsupervised mode's distance.
-        grammar: ``"viterbi"`` (default): unsupervised mode relabels the six [f2, f3] groups with the
-            ring-transfer grammar as a prior on their sequence (:mod:`ringseg.identify.grammar`);
-            ``"search"``: the same from all 720 namings of the groups, the most likely kept (slower);
-            ``"off"``: the groups as k-medoids gives them.
+        grammar: ``"search"`` (default): unsupervised mode relabels the six [f2, f3] groups with the
+            ring-transfer grammar as a prior on their sequence, hard EM from all 720 namings of the
+            groups, the most likely decoding kept (:mod:`ringseg.identify.grammar`); ``"off"``: the
+            groups as k-medoids gives them.
         sequence: ``"viterbi"``: prototype mode decodes each timeline's labels with the reference
             execution's action sequence as a prior (:mod:`ringseg.identify.sequence_prior`; the
             reference's labels, the ones its seeds read), set by :meth:`for_inputs` where no camera
@@ -86,7 +86,7 @@ class IdentifyParams:
     n_clusters_long: int = 3
     n_clusters_short: int = 3
     group_distance: str = "boolean"
-    grammar: str = "viterbi"
+    grammar: str = "search"
     sequence: str = "off"
     k: int | None = None
 

@@ -30,19 +30,21 @@ def choose_mode(params: IdentifyParams, mode_given: bool, labelled: bool,
     return replace(params, mode="unsupervised"), NO_LABELS_NOTE
 
 
-def reference_params(params: IdentifyParams) -> IdentifyParams:
+def reference_params(params: IdentifyParams, seeds_only: bool = False) -> IdentifyParams:
     """``params`` for recordings classified after a labelled reference: prototype mode, the first
-    execution (the reference's) giving the seeds."""
-    return replace(params, mode="prototype", reference=0)
+    execution (the reference's) giving the seeds; without the sequence prior when only the seeds are
+    labelled (``seeds_only``: their order is not the reference's action sequence)."""
+    return replace(params, mode="prototype", reference=0, sequence="off" if seeds_only else params.sequence)
 
 
 def identify_with_reference(reference: Sequence[Trace], reference_sources: Sequence[FluentSource | None],
                             reference_names: Sequence[str], traces: Sequence[Trace],
                             sources: Sequence[FluentSource | None], names: Sequence[str],
-                            params: IdentifyParams,
-                            on_trace: Callable[[int], None] | None = None) -> Identification:
+                            params: IdentifyParams, on_trace: Callable[[int], None] | None = None,
+                            seeds_only: bool = False) -> Identification:
     """Identify ``traces`` (one fluent source each) in prototype mode with seeds from ``reference``
     (labelled traces, the first the reference execution), all classified together. The result's
-    traces are the reference's first, then ``traces``."""
-    return identify(list(reference) + list(traces), list(reference_sources) + list(sources), reference_params(params),
+    traces are the reference's first, then ``traces``; ``seeds_only`` as :func:`reference_params`."""
+    return identify(list(reference) + list(traces), list(reference_sources) + list(sources),
+                    reference_params(params, seeds_only),
                     list(reference_names) + list(names), on_trace=on_trace)

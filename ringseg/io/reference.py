@@ -27,11 +27,13 @@ from ringseg.io.sidecar import require_labels
 
 @dataclass(frozen=True)
 class Reference:
-    """Labelled reference traces (the first gives the seeds), their names, and the path given."""
+    """Labelled reference traces (the first gives the seeds), their names, and the path given;
+    ``seeds_only``: only the seed segments are labelled (a ``result.json``), not the whole sequence."""
 
     traces: list[Trace]
     names: list[str]
     path: Path
+    seeds_only: bool = False
 
 
 def is_result_file(path: Path) -> bool:
@@ -87,4 +89,4 @@ def _from_result(path: Path) -> Reference:
                 raise InputFileError(path, f"field 'seeds.{action}': expected start and end (s)") from None
         traces.append(dataclasses.replace(read_recording(rec, labels=False), segments=tuple(segs)))
         found.append(name)
-    return _labelled(Reference(traces, found, path))
+    return _labelled(Reference(traces, found, path, seeds_only=True))
