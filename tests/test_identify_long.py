@@ -1,0 +1,69 @@
+"""A trace longer than the size limits (column-by-column signals, features over runs of segments)
+against the whole-array path on the same trace: the same numbers."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from ringseg.identify import pipeline, segmentation, signal
+from ringseg.identify.params import IdentifyParams
+from ringseg.identify.segmentation import changepoint_features, segment_signature
+from ringseg.identify.tracks import arm_signature
+from twin.example import example_trace
+
+FEATURES = ("f1", "f2", "f3", "duration", "acting", "extent")
+
+
+@pytest.fixture(scope="module")
+def trace():
+    tr, _ = example_trace(seconds=90.0, rate_hz=100.0, seed=3, frames_hz=0)
+    return tr
+
+
+def _long(monkeypatch, samples: int = 2000, block: int = 700) -> None:
+    """Every trace above ``samples`` takes the long path; features over runs of ``block`` samples."""
+    monkeypatch.setattr(signal, "LONG_SAMPLES", samples)
+    monkeypatch.setattr(segmentation, "LONG_SAMPLES", samples)
+    monkeypatch.setattr(pipeline, "HELD_SAMPLES", samples)
+    monkeypatch.setattr(pipeline, "FEATURE_BLOCK", block)
+
+
+@pytest.mark.parametrize("slot", [None, 0, 1])
+def test_long_segmentation_equals_the_whole_array_one(trace, monkeypatch, slot):
+    params = IdentifyParams.for_inputs(kind="recordings", frames="none", mode="unsupervised").segmentation
+    sig = trace.signature(allow_missing=True)
+    if slot is not None:
+        sig = arm_signature(sig, slot)
+    whole = segment_signature(sig, None, params)
+    _long(monkeypatch)
+    long = segment_signature(sig, None, params)
+    assert len(whole.changepoints) > 5
+    np.testing.assert_array_equal(long.filtered, whole.filtered)
+    np.testing.assert_array_equal(long.active, whole.active)
+    act = whole.active
+    if slot is not None:  # the other arm is held still: its 8 features are idle
+        assert not act[8 * (1 - slot):8 * (2 - slot)].any()
+    np.testing.assert_array_equal(long.d2[:, act], whole.d2[:, act])
+    assert not long.d2[:, ~act].any()  # idle features: no second derivative computed
+    for name in ("candidates", "spaced", "changepoints"):
+        np.testing.assert_array_equal(getattr(long, name), getattr(whole, name))
+    assert changepoint_features(long, params) == changepoint_features(replace(whole, placed=None), params)
+
+
+@pytest.mark.parametrize("tracks", ["apart", "joint"])
+def test_long_track_features_equal_the_whole_array_ones(trace, monkeypatch, tracks):
+    params = IdentifyParams.for_inputs(kind="recordings", frames="none", mode="unsupervised")
+    params = replace(params, segmentation=replace(params.segmentation, tracks=tracks))
+    whole = pipeline.segment_trace(trace, None, params)
+    _long(monkeypatch)
+    long = pipeline.segment_trace(trace, None, params)
+    assert len(long) == len(whole) == (2 if tracks == "apart" else 1)
+    for w, lo in zip(whole, long):
+        assert len(w.bounds) > 10 and lo.bounds == w.bounds and lo.track == w.track
+        assert w.cuts is None and lo.segmentation.filtered is None and lo.segmentation.d2 is None
+        assert lo.cuts == changepoint_features(replace(w.segmentation, placed=None), params.segmentation)
+        for name in FEATURES:
+            np.testing.assert_array_equal(getattr(lo.features, name), getattr(w.features, name), err_msg=name)
