@@ -145,7 +145,9 @@ def memory(hours: float, steps: tuple[str, ...] = STEPS, names: tuple[str, ...] 
             for step in ("write",) + tuple(s for s in steps if s != "write"):
                 t0 = time.perf_counter()
                 out = subprocess.run([sys.executable, __file__, "--step", step, "--path", str(path), "--hours", str(hours)],
-                                     capture_output=True, text=True, check=True)
+                                     capture_output=True, text=True)
+                if out.returncode:
+                    raise SystemExit(f"{name} {step}: exit {out.returncode}\n{out.stderr.strip()[-2000:]}")
                 peak, arrays = map(int, out.stdout.split())
                 note = out.stderr.strip().splitlines()[-1] if out.stderr.strip() else ""
                 print(f"  {name:9s} {step:8s} {time.perf_counter() - t0:7.1f} s  peak RSS +{peak / 1e6:8.1f} MB   "

@@ -34,13 +34,17 @@ from ringseg.identify.segmentation import (
     changepoint_features,
     segment_signature,
 )
-from ringseg.identify.signal import tool_speeds
+from ringseg.identify.signal import column_scales, tool_speeds
 from ringseg.identify.tracks import ArmFluents, arm_signature, track_slots
 
 #: The longest track (samples) whose signal arrays (low-passed signature, its second derivative:
 #: 2 x 128 bytes a sample) are held after its features: 2^18, 44 minutes at 100 Hz, 32 MiB an array.
 #: A longer track keeps only what ``result.json`` and evaluation read (``TraceSegments.cuts``).
 HELD_SAMPLES: int = 1 << 18
+
+#: A long track's segment features are computed over runs of its segments of at most this many
+#: samples (2^16, 11 minutes at 100 Hz), so their temporaries are bounded by the run, not the track.
+FEATURE_BLOCK: int = 1 << 16
 
 
 @dataclass
@@ -137,12 +141,14 @@ def segment_trace(trace: Trace, fluents_at: FluentSource | None, params: Identif
 
 def _segment_track(trace: Trace, sig, fluents_at: FluentSource | None, params: IdentifyParams,
                    name: str | None, slot: int | None, speeds: np.ndarray | None = None) -> TraceSegments:
-    """One track's segmentation and features; ``sig`` None: the trace's signature, made here."""
-    if sig is None:
+    """One track's segmentation and features; ``sig`` None: the trace's signature, made here (and
+    then the track's own: a per-arm track holds the other arm still in it)."""
+    own = sig is None
+    if own:
         sig = trace.signature(allow_missing=True)
     arm = None if slot is None else sig.arms[slot]
     if arm is not None:
-        sig = arm_signature(sig, slot)
+        sig = arm_signature(sig, slot, copy=not own)
         if speeds is not None:  # the other arm is held still
             speeds = np.where(np.arange(2) == slot, speeds, 0.0)
         if fluents_at is not None:
@@ -171,19 +177,51 @@ def _segment_track(trace: Trace, sig, fluents_at: FluentSource | None, params: I
     fluents = seg.fluents
     if isinstance(fluents_at, ArmFluents):  # a track's f2: its arm's fluents and the rings on pegs
         fluents = [fluents_at.features_atoms(a) for a, _ in bounds]
-    feats = segment_features(seg.time, seg.filtered, bounds, fluents, seg.active, params.features,
-                             raw=sig.values, arms=sig.arms, lead=slot)
+    cuts = None
+    if len(seg.time) > HELD_SAMPLES:  # the features read neither d2 nor speeds
+        cuts = changepoint_features(seg, params.segmentation)
+        seg = replace(seg, d2=None, speeds=None)
+        feats = _features_in_blocks(seg, bounds, fluents, params, sig, slot)
+    else:
+        feats = segment_features(seg.time, seg.filtered, bounds, fluents, seg.active, params.features,
+                                 raw=sig.values, arms=sig.arms, lead=slot)
     truth = None
     if trace.segments:  # a track's: its arm's, and those of no single arm of the pair (JIGSAWS "both")
         truth = tuple((s.start, s.end, s.action) for s in trace.segments
                       if arm is None or s.arm == arm or s.arm not in sig.arms)
-    cuts = None
-    if len(seg.time) > HELD_SAMPLES:
-        cuts = changepoint_features(seg, params.segmentation)
-        seg = replace(seg, filtered=None, d2=None, speeds=None)
+    if cuts is not None:
+        seg = replace(seg, filtered=None)
     total = _time.perf_counter() - t0
     return TraceSegments(name or trace.source.path, seg, bounds, fluents, feats, sig.arms,
                          total - spent[0], truth, spent[0], arm, cuts)
+
+
+def _features_in_blocks(seg: Segmentation, bounds: list[tuple[float, float]], fluents: list,
+                        params: IdentifyParams, sig, slot: int | None) -> SegmentFeatures:
+    """:func:`segment_features` of a long track, over runs of segments spanning at most
+    :data:`FEATURE_BLOCK` samples each (views of the track's arrays), with the trace's range and
+    scales: each segment's features are computed by the same operations on the same samples.
+    One call over the whole track when a position column is finite only in part (its extent test
+    is made over the whole column)."""
+    time, raw = seg.time, sig.values
+    pos = [raw[:, j] for j in (0, 1, 2, 8, 9, 10)]
+    if any(np.isfinite(c).any() and not np.isfinite(c).all() for c in pos):
+        return segment_features(time, seg.filtered, bounds, fluents, seg.active, params.features,
+                                raw=raw, arms=sig.arms, lead=slot)
+    b = np.asarray(bounds, dtype=float).reshape(-1, 2)
+    s0 = np.searchsorted(time, b[:, 0], side="left")
+    s1 = np.searchsorted(time, b[:, 1], side="right")
+    trace_range = seg.filtered.max(axis=0) - seg.filtered.min(axis=0)
+    scale = column_scales(raw)
+    parts, k0 = [], 0
+    while k0 < len(b):
+        k1 = max(int(np.searchsorted(s1, s0[k0] + FEATURE_BLOCK, side="right")), k0 + 1)
+        lo, hi = int(s0[k0]), int(s1[k1 - 1])
+        parts.append(segment_features(time[lo:hi], seg.filtered[lo:hi], bounds[k0:k1], fluents[k0:k1], seg.active,
+                                      params.features, raw=raw[lo:hi], arms=sig.arms, lead=slot,
+                                      trace_range=trace_range, raw_scale=scale))
+        k0 = k1
+    return SegmentFeatures.concatenate(parts)
 
 
 def overlap_labels(bounds: Sequence[tuple[float, float]], truth: Sequence[tuple] | None) -> list[str | None]:

@@ -34,12 +34,16 @@ from ringseg.identify.merge import merge_similar
 from ringseg.identify.peer import ruptures_changepoints
 from ringseg.identify.peaks import (
     PLACEMENTS,
-    candidate_peaks,
+    feature_peaks,
+    gate_by_speed,
     placed_peaks,
     placement_velocity,
+    union_peaks,
 )
 from ringseg.identify.signal import (
+    LONG_SAMPLES,
     active_features,
+    column_gradient,
     normalised,
     preprocess,
     second_derivative,
@@ -198,7 +202,9 @@ class Segmentation:
     Attributes:
         time: (n,) seconds.
         filtered: (n, 16) normalised, low-passed signature (NaN columns set to 0).
-        d2: (n, 16) its Savitzky-Golay second derivative (1/s^2, normalised units).
+        d2: (n, 16) its Savitzky-Golay second derivative (1/s^2, normalised units); in a trace longer
+            than :data:`ringseg.identify.signal.LONG_SAMPLES`, 0 in the idle features' columns
+            (they give no peaks).
         active: (16,) Booleans, features that are not idle (see :func:`ringseg.identify.signal.active_features`).
         candidates: seconds, the union of peaks over the features (before any filtering).
         spaced: seconds, candidates that pass the spacing rule.
@@ -207,6 +213,9 @@ class Segmentation:
         removed_by_fluents: seconds, spaced candidates dropped because their fluents repeat.
         frames_requested: how many times the fluent source was called.
         speeds: (n, 2) each arm's tool speed (m/s) used by the speed gate, or None (gate off).
+        placed: the placed peaks of each feature, ``(column, sample indices, strengths)``
+            (:func:`ringseg.identify.peaks.placed_peaks`), which ``candidates`` are the union of;
+            None when not kept.
     """
 
     time: np.ndarray
@@ -220,6 +229,7 @@ class Segmentation:
     removed_by_fluents: np.ndarray = field(default_factory=lambda: np.zeros(0))
     frames_requested: int = 0
     speeds: np.ndarray | None = None
+    placed: list | None = None
 
     def bounds(self) -> list[tuple[float, float]]:
         """The segments ``[(start, end), ...]`` in seconds: trace start, changepoints, trace end."""
@@ -272,14 +282,17 @@ def segment_signature(signature: Signature, fluents_at: FluentSource | None = No
     params.check()
     time = np.asarray(signature.time, dtype=float)
     filtered = preprocess(time, signature.values, params)
-    d2 = second_derivative(time, filtered, params)
     active = active_features(filtered, signature.values, params)
-    velocity = placement_velocity(time, filtered, params)
     if not params.speed_gate:
         speeds = None
     elif speeds is None:
         speeds = tool_speeds(time, signature.values, params.cutoff_hz, params.filter_order)
-    idx, strength = candidate_peaks(d2, params, active, velocity, speeds)
+    if len(time) > LONG_SAMPLES:
+        d2, placed = _long_peaks(time, filtered, active, speeds, params)
+    else:
+        d2 = second_derivative(time, filtered, params)
+        placed = placed_peaks(d2, params, active, placement_velocity(time, filtered, params), speeds)
+    idx, strength = union_peaks(placed)
     cand = time[idx]
     if params.anchors != "none":
         jaws = range(7, filtered.shape[1], 8)  # the low-passed jaws back in rad (preprocess divides by max |jaw|)
@@ -305,16 +318,37 @@ def segment_signature(signature: Signature, fluents_at: FluentSource | None = No
         kept = left
     return Segmentation(time=time, filtered=filtered, d2=d2, active=active, candidates=cand, spaced=spaced,
                         changepoints=kept, fluents=fl, removed_by_fluents=removed, frames_requested=calls,
-                        speeds=speeds)
+                        speeds=speeds, placed=placed)
 
+
+def _long_peaks(time: np.ndarray, filtered: np.ndarray, active: np.ndarray, speeds: np.ndarray | None,
+                params: SegmentationParams) -> tuple[np.ndarray, list]:
+    """``(d2, placed peaks)`` of a trace longer than :data:`ringseg.identify.signal.LONG_SAMPLES`:
+    the second derivative and velocity of the active features only, column by column, through
+    :func:`ringseg.identify.peaks.feature_peaks` on those columns (the same peaks and strengths as
+    :func:`ringseg.identify.peaks.placed_peaks` over all 16 with ``active``); d2 is 0 in the idle
+    features' columns."""
+    cols = np.flatnonzero(active)
+    d2a = second_derivative(time, filtered, params, active)
+    velocity = column_gradient(time, filtered, active) if params.placement == "motion" else None
+    found = feature_peaks(d2a, params, None, velocity)
+    del velocity
+    placed = gate_by_speed([(int(cols[j]), idx, s) for j, idx, s in found], speeds, params.speed_gate)
+    d2 = np.zeros(filtered.shape[::-1]).T  # column-major, as second_derivative's
+    d2[:, cols] = d2a
+    return d2, placed
 
 
 def changepoint_features(seg: Segmentation, params: SegmentationParams) -> list[tuple[int, ...]]:
     """For each of ``seg.changepoints``: the signature columns whose peak was placed at it (the
-    features that cut the trace there), in column order. Recomputed from ``seg``'s d2."""
-    velocity = placement_velocity(seg.time, seg.filtered, params)
+    features that cut the trace there), in column order. From ``seg.placed`` when it holds them
+    (``params`` then are those ``seg`` was made with), else recomputed from ``seg``'s d2."""
+    placed = seg.placed
+    if placed is None:
+        placed = placed_peaks(seg.d2, params, seg.active, placement_velocity(seg.time, seg.filtered, params),
+                              seg.speeds)
     at: dict[int, list[int]] = {}
-    for j, idx, _ in placed_peaks(seg.d2, params, seg.active, velocity, seg.speeds):
+    for j, idx, _ in placed:
         for i in np.unique(idx):
             at.setdefault(int(i), []).append(j)
     samples = np.searchsorted(seg.time, np.asarray(seg.changepoints, dtype=float))

@@ -26,6 +26,12 @@ if TYPE_CHECKING:
 #: Quaternion column blocks of the 16-feature signature.
 QUAT_BLOCKS: tuple[slice, slice] = (slice(3, 7), slice(11, 15))
 
+#: A trace longer than this (samples; 2^18, 44 minutes at 100 Hz) is prepared one column at a time
+#: (low-pass, second derivative, velocity, idle test), each written into an output allocated once:
+#: the same float64 operations per column, so the same numbers as the whole-array ones, without
+#: the whole-array temporaries (a copy of the signature, the filter's padded copies).
+LONG_SAMPLES: int = 1 << 18
+
 
 def preprocess(time: np.ndarray, values: np.ndarray, params: SegmentationParams) -> np.ndarray:
     """Signs made continuous, divided by max |value|, low-passed: (n, 16) -> (n, 16), unitless.
@@ -35,17 +41,10 @@ def preprocess(time: np.ndarray, values: np.ndarray, params: SegmentationParams)
     before division).
     """
     params.check()
-    values = np.array(values, dtype=float, copy=True)
+    values = np.asarray(values, dtype=float)
     n = len(time)
     if values.ndim != 2 or values.shape[0] != n:
         raise ParameterError("signature", f"expected ({n}, k) values, got {values.shape}")
-    for block in QUAT_BLOCKS:
-        if values.shape[1] >= block.stop and np.isfinite(values[:, block]).all():
-            values[:, block] = canonical_quaternions(values[:, block])
-    values[:, ~np.isfinite(values).all(axis=0)] = 0.0
-    scale = np.abs(values).max(axis=0) if n else np.ones(values.shape[1])
-    scale[scale == 0] = 1.0
-    values /= scale
     fs = sample_rate(time)
     if params.cutoff_hz >= fs / 2:
         raise ParameterError("cutoff_hz", f"{params.cutoff_hz} Hz is not below the Nyquist frequency "
@@ -55,7 +54,35 @@ def preprocess(time: np.ndarray, values: np.ndarray, params: SegmentationParams)
     if n <= max(padlen, params.savgol_window):
         raise ParameterError("signature", f"the trace has {n} samples; segmentation needs more than "
                              f"{max(padlen, params.savgol_window)}")
+    if n > LONG_SAMPLES:
+        return _preprocess_columns(values, sos)
+    values = values.copy()
+    for block in QUAT_BLOCKS:
+        if values.shape[1] >= block.stop and np.isfinite(values[:, block]).all():
+            values[:, block] = canonical_quaternions(values[:, block])
+    values[:, ~np.isfinite(values).all(axis=0)] = 0.0
+    scale = np.abs(values).max(axis=0)
+    scale[scale == 0] = 1.0
+    values /= scale
     return sosfiltfilt(sos, values, axis=0)
+
+
+def _preprocess_columns(values: np.ndarray, sos: np.ndarray) -> np.ndarray:
+    """:func:`preprocess`'s steps one column (one quaternion block) at a time: (n, k) -> (n, k)."""
+    out = np.empty(values.shape)
+    whole: dict[int, np.ndarray] = {}  # column -> its canonical quaternion component
+    for block in QUAT_BLOCKS:
+        if values.shape[1] >= block.stop and np.isfinite(values[:, block]).all():
+            q = canonical_quaternions(values[:, block])
+            whole.update({j: q[:, i] for i, j in enumerate(range(block.start, block.stop))})
+    for j in range(values.shape[1]):
+        c = np.array(whole.pop(j) if j in whole else values[:, j], dtype=float)
+        if not np.isfinite(c).all():
+            c[:] = 0.0
+        scale = np.abs(c).max()
+        c /= scale if scale != 0 else 1.0
+        out[:, j] = sosfiltfilt(sos, c)
+    return out
 
 
 def normalised(values: np.ndarray) -> np.ndarray:
@@ -74,6 +101,10 @@ def active_features(filtered: np.ndarray, values: np.ndarray, params: Segmentati
     ``filtered`` is the output of :func:`preprocess` for ``values``; the range is scaled back by
     the max |value| the normalisation divided by.
     """
+    if len(values) > LONG_SAMPLES:
+        scale = column_scales(values)
+        rng = np.array([filtered[:, j].max() - filtered[:, j].min() for j in range(filtered.shape[1])])
+        return rng * scale >= params.min_ranges(filtered.shape[1])
     v = np.where(np.isfinite(values), values, 0.0)
     scale = np.abs(v).max(axis=0) if len(v) else np.ones(v.shape[1])
     scale[scale == 0] = 1.0
@@ -81,16 +112,50 @@ def active_features(filtered: np.ndarray, values: np.ndarray, params: Segmentati
     return rng >= params.min_ranges(filtered.shape[1])
 
 
-def second_derivative(time: np.ndarray, filtered: np.ndarray, params: SegmentationParams) -> np.ndarray:
+def column_scales(values: np.ndarray) -> np.ndarray:
+    """(n, k) -> (k,) each column's max |value| over its finite values (1 when that is 0), one
+    column at a time: the scale :func:`preprocess` divides a column by, in its units."""
+    out = np.ones(values.shape[1])
+    for j in range(values.shape[1]):
+        m = float(np.abs(np.where(np.isfinite(values[:, j]), values[:, j], 0.0)).max()) if len(values) else 0.0
+        out[j] = m if m != 0 else 1.0
+    return out
+
+
+def second_derivative(time: np.ndarray, filtered: np.ndarray, params: SegmentationParams,
+                      columns: np.ndarray | None = None) -> np.ndarray:
     """Savitzky-Golay second derivative along time: (n, k) -> (n, k), per s^2.
 
     The filter's convolution kernel (``savgol_coeffs``) applied along axis 0; the first and last
     ``window // 2`` samples use the nearest value beyond the edge (they are masked for detection,
-    so ``savgol_filter``'s edge fits are not needed).
+    so ``savgol_filter``'s edge fits are not needed). A trace longer than :data:`LONG_SAMPLES`:
+    column by column, and ``columns`` ((k,) Booleans) picks the columns computed and returned:
+    (n, k) -> (n, columns.sum()); None: all.
     """
     kernel = _savgol_kernel(params.savgol_window, params.savgol_polyorder, round(1.0 / sample_rate(time), 9))
-    columns = np.ascontiguousarray(np.asarray(filtered, dtype=float).T)  # time contiguous: 2-3x faster
+    filtered = np.asarray(filtered, dtype=float)
+    if len(filtered) > LONG_SAMPLES:
+        chosen = _chosen(columns, filtered.shape[1])
+        out = np.empty((len(chosen), len(filtered)))
+        for i, j in enumerate(chosen):
+            out[i] = convolve1d(np.ascontiguousarray(filtered[:, j]), kernel, mode="nearest")
+        return out.T
+    columns = np.ascontiguousarray(filtered.T)  # time contiguous: 2-3x faster
     return convolve1d(columns, kernel, axis=-1, mode="nearest").T
+
+
+def column_gradient(time: np.ndarray, filtered: np.ndarray, columns: np.ndarray | None = None) -> np.ndarray:
+    """``np.gradient(filtered, time, axis=0)`` one column at a time, into one output (1/s):
+    (n, k) -> (n, k), or (n, columns.sum()) for ``columns`` ((k,) Booleans, the columns computed)."""
+    chosen = _chosen(columns, np.shape(filtered)[1])
+    out = np.empty((len(filtered), len(chosen)))
+    for i, j in enumerate(chosen):
+        out[:, i] = np.gradient(filtered[:, j], time)
+    return out
+
+
+def _chosen(columns: np.ndarray | None, k: int) -> np.ndarray:
+    return np.arange(k) if columns is None else np.flatnonzero(columns)
 
 
 @lru_cache(maxsize=32)

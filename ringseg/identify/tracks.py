@@ -58,10 +58,11 @@ def track_slots(signature: Signature, tracks: str, speed_mps: float, fraction: f
     return [0, 1] if together > fraction else [None]
 
 
-def arm_signature(signature: Signature, slot: int) -> Signature:
+def arm_signature(signature: Signature, slot: int, copy: bool = True) -> Signature:
     """The signature with the other arm's 8 features held at their first value (idle: no changepoint,
-    zeros in f1, False in f3), so Algorithm 1 sees one arm only."""
-    values = np.array(signature.values, dtype=float, copy=True)
+    zeros in f1, False in f3), so Algorithm 1 sees one arm only. ``copy=False``: in ``signature``'s
+    own (n, 16) float array, when nothing else reads it."""
+    values = np.array(signature.values, dtype=float, copy=copy)
     other = arm_columns(1 - slot)
     values[:, other] = values[0, other]
     return Signature(signature.time, values, signature.arms, signature.missing)
