@@ -13,8 +13,8 @@ reset after start-up through ``/proc/self/clear_refs``) of writing it (beyond th
 before the reset), of reading it, and of reading it then identifying it (unsupervised, kinematics
 only: ``identify --mode unsupervised --frames none``), beside the size of the trace's arrays.
 Targets: reading, and reading then identifying, within 2x the arrays (16 Dec 2026, 10 h: CSV read
-1.18x, bag read 1.48x; 1 h read + identify: 3.57x CSV, 3.56x bag, 3,170 segments; docs/io.md has
-the 10-hour identification). ``--steps`` picks some of write, read, identify (write is always run first: it makes the
+1.18x, bag read 1.48x; read + identify: 1 h 2.95x CSV, 2.90x bag, 3,170 segments; 10 h 2.80x CSV,
+2.82x bag, 31,782 segments; docs/io.md has where the peak is). ``--steps`` picks some of write, read, identify (write is always run first: it makes the
 file).
 """
 
