@@ -13,8 +13,8 @@ reset after start-up through ``/proc/self/clear_refs``) of writing it (beyond th
 before the reset), of reading it, and of reading it then identifying it (unsupervised, kinematics
 only: ``identify --mode unsupervised --frames none``), beside the size of the trace's arrays.
 Targets: reading, and reading then identifying, within 2x the arrays (16 Dec 2026, 10 h: CSV read
-1.18x, bag read 1.48x; 1 h read + identify: 3.57x CSV, 3.56x bag, 3,170 segments; docs/io.md has
-the 10-hour identification). ``--steps`` picks some of write, read, identify (write is always run first: it makes the
+1.18x, bag read 1.48x; read + identify: 1 h 2.95x CSV, 2.90x bag, 3,170 segments; 10 h 2.80x CSV,
+2.82x bag, 31,782 segments; docs/io.md has where the peak is). ``--steps`` picks some of write, read, identify (write is always run first: it makes the
 file).
 """
 
@@ -145,7 +145,9 @@ def memory(hours: float, steps: tuple[str, ...] = STEPS, names: tuple[str, ...] 
             for step in ("write",) + tuple(s for s in steps if s != "write"):
                 t0 = time.perf_counter()
                 out = subprocess.run([sys.executable, __file__, "--step", step, "--path", str(path), "--hours", str(hours)],
-                                     capture_output=True, text=True, check=True)
+                                     capture_output=True, text=True)
+                if out.returncode:
+                    raise SystemExit(f"{name} {step}: exit {out.returncode}\n{out.stderr.strip()[-2000:]}")
                 peak, arrays = map(int, out.stdout.split())
                 note = out.stderr.strip().splitlines()[-1] if out.stderr.strip() else ""
                 print(f"  {name:9s} {step:8s} {time.perf_counter() - t0:7.1f} s  peak RSS +{peak / 1e6:8.1f} MB   "
