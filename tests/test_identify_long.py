@@ -50,7 +50,8 @@ def test_long_segmentation_equals_the_whole_array_one(trace, monkeypatch, slot):
     assert not long.d2[:, ~act].any()  # idle features: no second derivative computed
     for name in ("candidates", "spaced", "changepoints"):
         np.testing.assert_array_equal(getattr(long, name), getattr(whole, name))
-    assert changepoint_features(long, params) == changepoint_features(replace(whole, placed=None), params)
+    assert changepoint_features(long, params) == changepoint_features(whole, params)
+    assert any(changepoint_features(whole, params))  # each cut names what made it
 
 
 @pytest.mark.parametrize("tracks", ["apart", "joint"])
@@ -64,6 +65,6 @@ def test_long_track_features_equal_the_whole_array_ones(trace, monkeypatch, trac
     for w, lo in zip(whole, long):
         assert len(w.bounds) > 10 and lo.bounds == w.bounds and lo.track == w.track
         assert w.cuts is None and lo.segmentation.filtered is None and lo.segmentation.d2 is None
-        assert lo.cuts == changepoint_features(replace(w.segmentation, placed=None), params.segmentation)
+        assert lo.cuts == changepoint_features(w.segmentation, params.segmentation) and any(lo.cuts)
         for name in FEATURES:
             np.testing.assert_array_equal(getattr(lo.features, name), getattr(w.features, name), err_msg=name)

@@ -211,8 +211,8 @@ class Segmentation:
         frames_requested: how many times the fluent source was called.
         speeds: (n, 2) each arm's tool speed (m/s) used by the speed gate, or None (gate off).
         placed: the placed peaks of each feature, ``(column, sample indices, strengths)``
-            (:func:`ringseg.identify.peaks.placed_peaks`), which ``candidates`` are the union of;
-            None when not kept.
+            (:func:`ringseg.identify.peaks.placed_peaks`), or with ``anchors="jaw-only"`` each jaw's
+            events at its column, which ``candidates`` are the union of.
     """
 
     time: np.ndarray
@@ -293,10 +293,12 @@ def segment_signature(signature: Signature, fluents_at: FluentSource | None = No
     cand = time[idx]
     if params.anchors == "jaw-only":
         jaws = range(7, filtered.shape[1], 8)  # the low-passed jaws back in rad (preprocess divides by max |jaw|)
-        events = jaw_events(time, [filtered[:, j] * np.abs(signature.values[:, j]).max() for j in jaws],
-                            params.min_spacing_s)
-        if len(events):
+        per_jaw = [jaw_events(time, [filtered[:, j] * np.abs(signature.values[:, j]).max()], params.min_spacing_s)
+                   for j in jaws]
+        events = np.sort(np.concatenate(per_jaw)) if per_jaw else np.zeros(0)
+        if len(events):  # the jaws' events cut the trace: each is placed at its jaw's column
             cand, strength = events, np.ones(len(events))
+            placed = [(j, np.searchsorted(time, e), np.ones(len(e))) for j, e in zip(jaws, per_jaw) if len(e)]
     spaced = space_candidates(cand, float(time[0]), float(time[-1]), params, strength)
     if params.segmenter == "ruptures":
         spaced = ruptures_changepoints(time, normalised(signature.values), filtered, active, params.min_spacing_s)
@@ -337,14 +339,10 @@ def _long_peaks(time: np.ndarray, filtered: np.ndarray, active: np.ndarray, spee
 
 def changepoint_features(seg: Segmentation, params: SegmentationParams) -> list[tuple[int, ...]]:
     """For each of ``seg.changepoints``: the signature columns whose peak was placed at it (the
-    features that cut the trace there), in column order. From ``seg.placed`` when it holds them
-    (``params`` then are those ``seg`` was made with), else recomputed from ``seg``'s d2."""
-    placed = seg.placed
-    if placed is None:
-        placed = placed_peaks(seg.d2, params, seg.active, placement_velocity(seg.time, seg.filtered, params),
-                              seg.speeds)
+    features that cut the trace there), in column order, from ``seg.placed`` (a jaw event: its
+    jaw's column)."""
     at: dict[int, list[int]] = {}
-    for j, idx, _ in placed:
+    for j, idx, _ in seg.placed or ():
         for i in np.unique(idx):
             at.setdefault(int(i), []).append(j)
     samples = np.searchsorted(seg.time, np.asarray(seg.changepoints, dtype=float))
