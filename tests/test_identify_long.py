@@ -8,7 +8,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from ringseg.identify import pipeline, segmentation, signal
+from ringseg.identify import peaks, pipeline, segmentation, signal
 from ringseg.identify.params import IdentifyParams
 from ringseg.identify.segmentation import changepoint_features, segment_signature
 from ringseg.identify.tracks import arm_signature
@@ -29,6 +29,7 @@ def _long(monkeypatch, samples: int = 2000, block: int = 700) -> None:
     monkeypatch.setattr(segmentation, "LONG_SAMPLES", samples)
     monkeypatch.setattr(pipeline, "HELD_SAMPLES", samples)
     monkeypatch.setattr(pipeline, "FEATURE_BLOCK", block)
+    monkeypatch.setattr(peaks, "ROW_BLOCK", block)
 
 
 @pytest.mark.parametrize("slot", [None, 0, 1])
@@ -68,3 +69,19 @@ def test_long_track_features_equal_the_whole_array_ones(trace, monkeypatch, trac
         assert lo.cuts == changepoint_features(w.segmentation, params.segmentation) and any(lo.cuts)
         for name in FEATURES:
             np.testing.assert_array_equal(getattr(lo.features, name), getattr(w.features, name), err_msg=name)
+
+
+@pytest.mark.parametrize("placement", ["peak", "motion"])
+def test_peaks_found_a_block_of_rows_at_a_time_are_those_of_one_block(trace, monkeypatch, placement):
+    params = replace(IdentifyParams.for_inputs(kind="recordings", frames="none").segmentation, placement=placement,
+                     speed_gate=0.0)
+    seg = segment_signature(trace.signature(allow_missing=True), None, params)
+    velocity = peaks.placement_velocity(seg.time, seg.filtered, params)
+    whole = peaks.feature_peaks(seg.d2, params, seg.active, velocity)
+    monkeypatch.setattr(peaks, "ROW_BLOCK", 333)  # 9,000 rows in 28 blocks
+    blocks = peaks.feature_peaks(seg.d2, params, seg.active, velocity)
+    assert sum(len(i) for _, i, _ in whole) > 20
+    assert [j for j, _, _ in blocks] == [j for j, _, _ in whole]
+    for (_, i1, s1), (_, i2, s2) in zip(blocks, whole):
+        np.testing.assert_array_equal(i1, i2)
+        np.testing.assert_array_equal(s1, s2)

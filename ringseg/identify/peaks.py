@@ -9,6 +9,7 @@ active features of |d2| / max|d2| at the peak's sample; the candidates are the u
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -21,6 +22,10 @@ if TYPE_CHECKING:
 
 #: Where a changepoint is put relative to its peak of |second derivative| (see SegmentationParams).
 PLACEMENTS: tuple[str, ...] = ("peak", "motion")
+
+#: Rows of |d2| that :func:`feature_peaks` holds at once (2^16: 8 MiB for 16 features), so a long
+#: trace's peak search adds a block and one column to d2, not d2's size three times over.
+ROW_BLOCK = 2 ** 16
 
 #: One feature's peaks: (signature column, sample indices where they are placed, their strengths).
 FeaturePeaks = tuple[int, np.ndarray, np.ndarray]
@@ -69,37 +74,45 @@ def placement_velocity(time: np.ndarray, filtered: np.ndarray, params: Segmentat
 
 
 def feature_peaks(d2: np.ndarray, params: SegmentationParams, active: np.ndarray | None = None,
-                  velocity: np.ndarray | None = None, peak_max: np.ndarray | None = None,
+                  velocity: np.ndarray | Callable[[int], np.ndarray] | None = None, peak_max: np.ndarray | None = None,
                   search: np.ndarray | None = None) -> list[FeaturePeaks]:
     """Per feature with peaks: ``(column, sample indices where its peaks are placed, their strengths)``.
 
     ``placement="peak"``: at the peak's maximum; ``"motion"``: a peak where the feature speeds up
     (d2 and ``velocity`` have one sign) at its left crossing of ``onset_height`` of its prominence
     (``peak_widths``), where the motion starts; one where it slows down at its right crossing,
-    where the motion stops. ``peak_max``: (k,) each feature's max |d2| that ``alpha`` and the
+    where the motion stops (``velocity``: (n, k), or a function of a column giving its (n,) velocity,
+    made when needed). ``peak_max``: (k,) each feature's max |d2| that ``alpha`` and the
     strengths are relative to; None: the max over ``d2`` (less the masked edges), as offline.
     ``search``: (k,) Booleans, the features whose peaks are looked for (None: every active one);
     strengths still sum over every active feature.
     """
-    if params.placement == "motion" and (velocity is None or np.shape(velocity) != np.shape(d2)):
+    if params.placement == "motion" and (velocity is None or not callable(velocity) and np.shape(velocity) != np.shape(d2)):
         raise ParameterError("velocity", f"placement 'motion' needs a velocity of shape {np.shape(d2)}")
     n = d2.shape[0]
     edge = params.savgol_window // 2
-    inner = np.abs(d2[edge:n - edge])
+    inner = d2[edge:n - edge]  # a view; |d2| is taken a block of rows or one column at a time
     if inner.size == 0:
         return []
-    peak_max = inner.max(axis=0) if peak_max is None else np.asarray(peak_max, dtype=float)
+    blocks = range(0, len(inner), ROW_BLOCK)
+    if peak_max is None:
+        peak_max = np.max([np.abs(inner[a:a + ROW_BLOCK]).max(axis=0) for a in blocks], axis=0)
+    peak_max = np.asarray(peak_max, dtype=float)
     if active is not None:
         peak_max = np.where(active, peak_max, 0.0)
     on = peak_max > 0
-    total = (inner[:, on] / peak_max[on]).sum(axis=1)
+    total = np.empty(len(inner))
+    for a in blocks:  # each row's sum is its own: the same numbers as one block
+        total[a:a + ROW_BLOCK] = (np.abs(inner[a:a + ROW_BLOCK])[:, on] / peak_max[on]).sum(axis=1)
     out: list[FeaturePeaks] = []
     for j in np.flatnonzero(on if search is None else on & np.asarray(search, dtype=bool)):
-        idx, _ = find_peaks(inner[:, j], height=params.alpha * peak_max[j])
+        column = np.abs(inner[:, j])
+        idx, _ = find_peaks(column, height=params.alpha * peak_max[j])
         strength = total[idx]
         if params.placement == "motion" and len(idx):
-            _, _, left, right = peak_widths(inner[:, j], idx, rel_height=params.onset_height)
-            slowing = d2[idx + edge, j] * velocity[idx + edge, j] < 0
+            _, _, left, right = peak_widths(column, idx, rel_height=params.onset_height)
+            v = velocity(j) if callable(velocity) else velocity[:, j]
+            slowing = d2[idx + edge, j] * v[idx + edge] < 0
             idx = np.where(slowing, np.floor(right), np.ceil(left)).astype(int)
         out.append((int(j), idx + edge, strength))
     return out

@@ -144,16 +144,6 @@ def second_derivative(time: np.ndarray, filtered: np.ndarray, params: Segmentati
     return convolve1d(columns, kernel, axis=-1, mode="nearest").T
 
 
-def column_gradient(time: np.ndarray, filtered: np.ndarray, columns: np.ndarray | None = None) -> np.ndarray:
-    """``np.gradient(filtered, time, axis=0)`` one column at a time, into one output (1/s):
-    (n, k) -> (n, k), or (n, columns.sum()) for ``columns`` ((k,) Booleans, the columns computed)."""
-    chosen = _chosen(columns, np.shape(filtered)[1])
-    out = np.empty((len(filtered), len(chosen)))
-    for i, j in enumerate(chosen):
-        out[:, i] = np.gradient(filtered[:, j], time)
-    return out
-
-
 def _chosen(columns: np.ndarray | None, k: int) -> np.ndarray:
     return np.arange(k) if columns is None else np.flatnonzero(columns)
 
