@@ -321,21 +321,16 @@ def segment_signature(signature: Signature, fluents_at: FluentSource | None = No
 def _long_peaks(time: np.ndarray, filtered: np.ndarray, active: np.ndarray, speeds: np.ndarray | None,
                 params: SegmentationParams) -> tuple[np.ndarray, list]:
     """``(d2, placed peaks)`` of a trace longer than :data:`ringseg.identify.signal.LONG_SAMPLES`:
-    the second derivative of the active features only, column by column, and a column's velocity
-    only while its peaks are placed, through :func:`ringseg.identify.peaks.feature_peaks` on those
-    columns (the same peaks and strengths as
-    :func:`ringseg.identify.peaks.placed_peaks` over all 16 with ``active``); d2 is 0 in the idle
-    features' columns."""
-    cols = np.flatnonzero(active)
-    d2a = second_derivative(time, filtered, params, active)
-    def velocity(j: int) -> np.ndarray:  # one active column's, at a time (1/s)
-        return np.gradient(filtered[:, cols[j]], time)
+    the second derivative of the active features only, column by column (0 in the idle features'
+    columns), and a column's velocity only while its peaks are placed; the same peaks and strengths
+    as :func:`ringseg.identify.peaks.placed_peaks` on the whole arrays."""
+    d2 = second_derivative(time, filtered, params, active)
 
-    found = feature_peaks(d2a, params, None, velocity if params.placement == "motion" else None)
-    placed = gate_by_speed([(int(cols[j]), idx, s) for j, idx, s in found], speeds, params.speed_gate)
-    d2 = np.zeros(filtered.shape[::-1]).T  # column-major, as second_derivative's
-    d2[:, cols] = d2a
-    return d2, placed
+    def velocity(j: int) -> np.ndarray:  # one column's, at a time (1/s)
+        return np.gradient(filtered[:, j], time)
+
+    found = feature_peaks(d2, params, active, velocity if params.placement == "motion" else None)
+    return d2, gate_by_speed(found, speeds, params.speed_gate)
 
 
 def changepoint_features(seg: Segmentation, params: SegmentationParams) -> list[tuple[int, ...]]:

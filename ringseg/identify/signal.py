@@ -129,16 +129,15 @@ def second_derivative(time: np.ndarray, filtered: np.ndarray, params: Segmentati
     The filter's convolution kernel (``savgol_coeffs``) applied along axis 0; the first and last
     ``window // 2`` samples use the nearest value beyond the edge (they are masked for detection,
     so ``savgol_filter``'s edge fits are not needed). A trace longer than :data:`LONG_SAMPLES`:
-    column by column, and ``columns`` ((k,) Booleans) picks the columns computed and returned:
-    (n, k) -> (n, columns.sum()); None: all.
+    column by column, and ``columns`` ((k,) Booleans) picks the columns computed (None: all); the
+    others are 0, left unwritten (untouched memory).
     """
     kernel = _savgol_kernel(params.savgol_window, params.savgol_polyorder, round(1.0 / sample_rate(time), 9))
     filtered = np.asarray(filtered, dtype=float)
     if len(filtered) > LONG_SAMPLES:
-        chosen = _chosen(columns, filtered.shape[1])
-        out = np.empty((len(chosen), len(filtered)))
-        for i, j in enumerate(chosen):
-            out[i] = convolve1d(np.ascontiguousarray(filtered[:, j]), kernel, mode="nearest")
+        out = np.zeros((filtered.shape[1], len(filtered)))
+        for j in _chosen(columns, filtered.shape[1]):
+            out[j] = convolve1d(np.ascontiguousarray(filtered[:, j]), kernel, mode="nearest")
         return out.T
     columns = np.ascontiguousarray(filtered.T)  # time contiguous: 2-3x faster
     return convolve1d(columns, kernel, axis=-1, mode="nearest").T
