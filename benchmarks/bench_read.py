@@ -12,10 +12,10 @@ as CSV and as a ROS 1 bag, then for each the peak resident memory (``VmHWM`` of 
 reset after start-up through ``/proc/self/clear_refs``) of writing it (beyond the trace, generated
 before the reset), of reading it, and of reading it then identifying it (unsupervised, kinematics
 only: ``identify --mode unsupervised --frames none``), beside the size of the trace's arrays.
-Targets: reading, and reading then identifying, within 2x the arrays (16 Dec 2026, 10 h: CSV read
-1.18x, bag read 1.48x; read + identify: 1 h 2.95x CSV, 2.90x bag, 3,170 segments; 10 h 2.80x CSV,
-2.82x bag, 31,782 segments; docs/io.md has where the peak is). ``--steps`` picks some of write, read, identify (write is always run first: it makes the
-file).
+Targets: reading, and reading then identifying, within 2x the arrays (10 h: CSV read 1.18x, bag read
+1.48x; read + identify: 1 h 2.49x CSV, 2.44x bag, 2,881 segments; 10 h 2.31x CSV and bag, 28,801
+segments; docs/io.md has where the peak is). ``--steps`` picks some of write, read, identify (write
+is always run first: it makes the file).
 """
 
 from __future__ import annotations
