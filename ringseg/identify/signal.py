@@ -27,7 +27,7 @@ if TYPE_CHECKING:
 QUAT_BLOCKS: tuple[slice, slice] = (slice(3, 7), slice(11, 15))
 
 #: A trace longer than this (samples; 2^18, 44 minutes at 100 Hz) is prepared one column at a time
-#: (low-pass, second derivative, velocity, idle test), each written into an output allocated once:
+#: (low-pass, second derivative, idle test), each written into an output allocated once:
 #: the same float64 operations per column, so the same numbers as the whole-array ones, without
 #: the whole-array temporaries (a copy of the signature, the filter's padded copies).
 LONG_SAMPLES: int = 1 << 18
@@ -136,15 +136,11 @@ def second_derivative(time: np.ndarray, filtered: np.ndarray, params: Segmentati
     filtered = np.asarray(filtered, dtype=float)
     if len(filtered) > LONG_SAMPLES:
         out = np.zeros((filtered.shape[1], len(filtered)))
-        for j in _chosen(columns, filtered.shape[1]):
+        for j in range(filtered.shape[1]) if columns is None else np.flatnonzero(columns):
             out[j] = convolve1d(np.ascontiguousarray(filtered[:, j]), kernel, mode="nearest")
         return out.T
     columns = np.ascontiguousarray(filtered.T)  # time contiguous: 2-3x faster
     return convolve1d(columns, kernel, axis=-1, mode="nearest").T
-
-
-def _chosen(columns: np.ndarray | None, k: int) -> np.ndarray:
-    return np.arange(k) if columns is None else np.flatnonzero(columns)
 
 
 @lru_cache(maxsize=32)
