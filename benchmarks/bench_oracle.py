@@ -12,8 +12,13 @@ measures (found / true segments, edit, F1@{10,25,50}, boundary P / R at 0.5 s):
 - ``nearest seed`` / ``reference sequence``: prototype mode's classification without and with its
   sequence prior (``sequence="off"`` / ``"viterbi"``, :mod:`ringseg.identify.sequence_prior`).
 
+``--errors`` adds where the found boundaries are: each changepoint by what cut it (an arm's jaw
+closing or opening, or its motion), the share within 0.5 s of a true boundary and the median signed
+offset (found - true, s) of those within 2 s; and each true transition (previous -> next action),
+the share a changepoint reaches within 0.5 s and the median distance to the nearest one.
+
 Run: ``python benchmarks/bench_oracle.py /work/shared/data/jigsaws/Knot_Tying [--surgeons BCDE]
-[--frames kinematic] [--set NAME=VALUE]``.
+[--frames kinematic] [--set NAME=VALUE] [--errors]``.
 """
 
 from __future__ import annotations
@@ -21,6 +26,7 @@ from __future__ import annotations
 import argparse
 import sys
 from dataclasses import replace
+from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
@@ -31,6 +37,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_segmenters import parse_set, surgeons_subset
 
 from ringseg.evaluation.evaluate import evaluate
+from ringseg.evaluation.metrics import true_boundaries
 from ringseg.identify.features import segment_features
 from ringseg.identify.params import IdentifyParams
 from ringseg.identify.pipeline import (
@@ -40,7 +47,8 @@ from ringseg.identify.pipeline import (
     identify_segments,
     segment_trace,
 )
-from ringseg.io.inputs import load_inputs
+from ringseg.identify.segmentation import changepoint_features
+from ringseg.io.inputs import Inputs, load_inputs
 from twin.fluent_source import fluent_sources
 
 
@@ -69,6 +77,50 @@ def scored(ident: Identification, labels: list | None = None) -> dict:
     return evaluate(ident, 0.5)
 
 
+def cut_kind(ts: TraceSegments, columns: tuple[int, ...], i: int) -> str:
+    """What cut a changepoint at sample ``i``: ``"<arm> jaw closes|opens"`` for a jaw column (the
+    low-passed jaw's direction over 0.2 s either side), ``"<arm> motion"`` otherwise."""
+    seg = ts.segmentation
+    jaws = [j for j in columns if j % 8 == 7]
+    if not columns:
+        return "-"
+    j = jaws[0] if jaws else columns[0]
+    arm = ts.arms[j // 8]
+    if not jaws:
+        return f"{arm} motion"
+    w = max(1, round(0.2 / float(np.median(np.diff(seg.time)))))
+    x = seg.filtered[:, j]
+    return f"{arm} jaw {'closes' if x[min(i + w, len(x) - 1)] < x[max(i - w, 0)] else 'opens'}"
+
+
+def boundary_errors(inputs: Inputs, found: list[TraceSegments], params: IdentifyParams, tolerance: float = 0.5) -> None:
+    """Print the found boundaries by what cut them and the true transitions by how often they are
+    reached (the module docstring's ``--errors``); one track per trace (a joint timeline)."""
+    kinds: dict[str, list[float]] = {}
+    moves: dict[str, list[float]] = {}
+    for tr, ts in zip(inputs.traces, found):
+        seg = ts.segmentation
+        true = sorted(tr.segments or (), key=lambda s: s.start)
+        tb = np.array(true_boundaries([(s.start, s.end, s.action) for s in true], seg.time[0], seg.time[-1]))
+        cps = np.asarray(seg.changepoints, dtype=float)
+        for c, cols in zip(cps, changepoint_features(seg, params.segmentation)):
+            off = c - tb[np.argmin(np.abs(c - tb))] if len(tb) else np.inf
+            kinds.setdefault(cut_kind(ts, cols, int(np.searchsorted(seg.time, c))), []).append(off)
+        for a, b in pairwise(true):
+            x = 0.5 * (a.end + b.start)
+            moves.setdefault(f"{a.action} -> {b.action}", []).append(np.min(np.abs(cps - x)) if len(cps) else np.inf)
+    print(f"\n{'cut by':<24} {'n':>4} {'<=0.5 s':>8} {'offset':>7}")
+    for k, v in sorted(kinds.items()):
+        v = np.asarray(v)
+        near = v[np.abs(v) <= 2]
+        print(f"{k:<24} {len(v):>4} {100 * np.mean(np.abs(v) <= tolerance):>7.1f}% "
+              f"{np.median(near) if len(near) else np.nan:>+7.2f}")
+    print(f"\n{'true transition':<24} {'n':>4} {'reached':>8} {'nearest':>7}")
+    for k, v in sorted(moves.items(), key=lambda kv: -len(kv[1])):
+        v = np.asarray(v)
+        print(f"{k:<24} {len(v):>4} {100 * np.mean(v <= tolerance):>7.1f}% {np.median(v):>7.2f}")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("path")
@@ -76,6 +128,7 @@ def main() -> int:
     ap.add_argument("--frames", default="kinematic")
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                     help="an identification parameter, e.g. alpha=0.3 (repeatable)")
+    ap.add_argument("--errors", action="store_true", help="where the found boundaries are (module docstring)")
     args = ap.parse_args()
     inputs = load_inputs([args.path])
     if args.surgeons:
@@ -102,6 +155,10 @@ def main() -> int:
         f1 = "/".join(f"{v:.1f}" for v in r["f1_at"].values())
         print(f"{name:<36} {r['segments']['found']:>5}/{r['segments']['true']:<4} {r['edit_score']:>6.1f} {f1:>16} "
               f"{r['boundary']['precision']:>5.1f}/{r['boundary']['recall']:<5.1f}")
+    if args.errors and len(found) == len(inputs.traces):
+        boundary_errors(inputs, found, params)
+    elif args.errors:
+        print("--errors: needs one timeline per trace (these traces were cut into per-arm tracks)")
     return 0
 
 
