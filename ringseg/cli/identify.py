@@ -98,26 +98,39 @@ def reference_option(value: str | None) -> tuple[int | None, Path | None]:
     return None, Path(value)
 
 
+def mode_and_notes(args: argparse.Namespace, params: IdentifyParams, labelled: bool, sources_named,
+                   reference_names: list[str] | None) -> tuple[IdentifyParams, list[str]]:
+    """``params`` with the mode that can run (:func:`ringseg.identify.reference.choose_mode`) and the
+    notes ``identify``/``evaluate`` print: the mode chosen, each fluent source's scene warning
+    (``sources_named``: (source, recording name) pairs) and where the seeds come from."""
+    from ringseg.identify.reference import choose_mode
+
+    params, note = choose_mode(params, args.mode is not None, labelled, reference_names is not None)
+    notes = [note] if note else []
+    notes += [f"{w} ({name})" for s, name in sources_named if (w := getattr(s, "scene_warning", None))]
+    if reference_names is not None:
+        notes.append(f"seeds from the reference {reference_option(args.reference)[1]} ({', '.join(reference_names)}), classified with "
+                     "the inputs")
+    return params, notes
+
+
 def run_identification(args: argparse.Namespace, inputs, params: IdentifyParams, sources, on_trace=None):
     """Identify ``inputs`` (with their fluent ``sources``) for ``identify``/``evaluate``: with the seeds of
     ``--reference PATH`` when given, unsupervised when nothing is labelled and no mode was asked for.
     Returns the identification, the reference's recording names and the notes to print."""
     from ringseg.identify.pipeline import identify
-    from ringseg.identify.reference import choose_mode, identify_with_reference
+    from ringseg.identify.reference import identify_with_reference
     from ringseg.io.inputs import Inputs
     from ringseg.io.reference import read_reference
     from twin.fluent_source import fluent_sources
 
     _, ref_path = reference_option(args.reference)
-    params, note = choose_mode(params, args.mode is not None, any(t.segments for t in inputs.traces),
-                              ref_path is not None)
-    notes = [note] if note else []
-    notes += [f"{w} ({name})" for s, name in zip(sources, inputs.names) if (w := getattr(s, "scene_warning", None))]
-    if ref_path is None:
+    ref = read_reference(ref_path) if ref_path is not None else None
+    params, notes = mode_and_notes(args, params, any(t.segments for t in inputs.traces), zip(sources, inputs.names),
+                                   None if ref is None else ref.names)
+    if ref is None:
         return identify(inputs.traces, sources, params, inputs.names, on_trace=on_trace), [], notes
-    ref = read_reference(ref_path)
     ref_sources = fluent_sources(Inputs("recordings", ref.traces, ref.names, [ref.path]), args.frames, args.scene)
-    notes.append(f"seeds from the reference {ref_path} ({', '.join(ref.names)}), classified with the inputs")
     ident = identify_with_reference(ref.traces, ref_sources, ref.names, inputs.traces, sources, inputs.names,
                                     params, on_trace=on_trace, seeds_only=ref.seeds_only)
     return ident, ref.names, notes

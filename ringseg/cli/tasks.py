@@ -47,10 +47,10 @@ def identify_recordings(args: argparse.Namespace, paths: list[str], params: Any,
         segment_recordings,
         shipped,
     )
-    from ringseg.cli.identify import reference_option
+    from ringseg.cli.identify import mode_and_notes, reference_option
     from ringseg.cli.options import read_options
     from ringseg.identify.pipeline import identify_segments
-    from ringseg.identify.reference import choose_mode, reference_params
+    from ringseg.identify.reference import reference_params
     from ringseg.io.reference import read_reference
     from twin.fluent_source import fluent_source
 
@@ -76,12 +76,10 @@ def identify_recordings(args: argparse.Namespace, paths: list[str], params: Any,
     labelled = any(t.truth is not None for t in tracks)
     if need_truth and not labelled:
         raise ParameterError(ok[0][1], NO_TRUTH)
-    params, note = choose_mode(params, args.mode is not None, labelled, ref is not None)
-    notes = [note] if note else []
-    notes += [f"{w} ({name})" for s, name in ok if (w := getattr(s.source, "scene_warning", None))]
+    params, notes = mode_and_notes(args, params, labelled, ((s.source, name) for s, name in ok),
+                                   None if ref is None else ref.names)
     if ref is None:
         return Identified(identify_segments(tracks, params), [], notes, sources, inputs)
-    notes.append(f"seeds from the reference {ref_path} ({', '.join(ref.names)}), classified with the inputs")
     ref_tracks = [t for s in done.results[:k] for t in s.traces]
     return Identified(identify_segments(ref_tracks + tracks, reference_params(params, ref.seeds_only)), ref.names, notes, sources,
                       inputs)
