@@ -25,7 +25,9 @@ A segment's distance to its group is its emission cost (-log P, nats): the retri
 
 from __future__ import annotations
 
+from functools import lru_cache
 from itertools import permutations
+from typing import NamedTuple
 
 import numpy as np
 
@@ -138,52 +140,118 @@ def namings(states: np.ndarray, sequences: np.ndarray, allowed: np.ndarray) -> n
     return perms[np.argsort(-scores, kind="stable")]
 
 
+class Timelines(NamedTuple):
+    """Where each of N rows sits on its timeline, the timelines ("slots") longest first."""
+
+    pos: np.ndarray  #: (N,) each row's step on its timeline
+    slot: np.ndarray  #: (N,) its timeline's slot
+    lengths: np.ndarray  #: (Q,) the slots' lengths, non-increasing
+    going: np.ndarray  #: (T + 1,) how many slots have a step t (the last entry 0)
+
+
+def timelines(sequences: np.ndarray) -> Timelines:
+    """The :class:`Timelines` of ``sequences`` (N,): which sequence each row is on, one sequence's rows
+    consecutive."""
+    n = len(sequences)
+    starts = np.flatnonzero(np.r_[True, sequences[1:] != sequences[:-1]])
+    lengths = np.diff(np.r_[starts, n])
+    order = np.argsort(-lengths, kind="stable")
+    slot_of = np.empty_like(order)
+    slot_of[order] = np.arange(len(order))
+    pos = np.arange(n) - np.repeat(starts, lengths)
+    ordered = lengths[order]
+    going = (ordered[None, :] > np.arange(ordered[0] + 1)[:, None]).sum(axis=1)
+    return Timelines(pos, slot_of[np.repeat(np.arange(len(starts)), lengths)], ordered, going)
+
+
+def _tree_max(w: np.ndarray) -> np.ndarray:
+    """The maximum over axis 1 of ``w``, in place, into ``w[:, 0]`` (returned)."""
+    r = w.shape[1]
+    while r > 1:
+        h = r // 2
+        np.maximum(w[:, :h], w[:, r - h:r], out=w[:, :h])
+        r -= h
+    return w[:, 0]
+
+
 def viterbi(cost: np.ndarray, log_trans: np.ndarray, sequences: np.ndarray) -> np.ndarray:
     """The least-cost state path of every sequence at once, for M models at once.
 
     ``cost``: (N, S) or (M, N, S) emission costs (nats); ``log_trans``: (S, S) or (M, S, S) log
     transition probabilities; uniform start; ``sequences``: (N,) which sequence each row is on (one
-    sequence's rows consecutive). Returns (N,) or (M, N) state indices.
+    sequence's rows consecutive). Returns (N,) or (M, N) state indices; ties: the lower state.
+
+    The scores are laid out (step, sequence, state, model), the sequences longest first so that the
+    ones still going at a step come first; a step is the same additions and maxima as
+    ``max_i(acc[t-1, i] + log_trans[i, j]) - cost[t, j]`` in any layout.
     """
     single = cost.ndim == 2
     cost = cost[None] if single else cost
     M, n, S = cost.shape
-    lt = np.broadcast_to(log_trans, (M, S, S))[:, None]  # (M, 1, S, S)
-    starts = np.flatnonzero(np.r_[True, sequences[1:] != sequences[:-1]])
-    lengths = np.diff(np.r_[starts, n])
-    pos = np.arange(n) - np.repeat(starts, lengths)
-    row = np.repeat(np.arange(len(starts)), lengths)
-    C = np.zeros((lengths.max(), M, len(starts), S))
-    C[pos, :, row] = cost.transpose(1, 0, 2)
-    acc = np.empty_like(C)  # acc[t]: the best score of a path ending in each state at t
-    acc[0] = -C[0]
-    for t in range(1, len(C)):  # the max over the previous state, one previous state at a time (faster)
-        best = acc[t - 1][..., 0:1] + lt[:, :, 0]
-        for i in range(1, S):
-            np.maximum(best, acc[t - 1][..., i:i + 1] + lt[:, :, i], out=best)
-        acc[t] = best - C[t]
-    path = np.zeros(C.shape[:3], dtype=int)
-    cur = np.zeros((M, len(starts)), dtype=int)
-    models = np.arange(M)[:, None]
-    for t in range(len(C) - 1, -1, -1):  # back from each sequence's end: the best predecessor
-        last = lengths - 1 == t
-        cur[:, last] = np.argmax(acc[t][:, last], axis=2)
-        path[t] = cur
+    tl = timelines(np.asarray(sequences))
+    T, Q = len(tl.going) - 1, len(tl.lengths)
+    at = np.zeros((T, Q), dtype=np.intp)  # the row of each (step, slot); a slot's steps past its end: row 0
+    at[tl.pos, tl.slot] = np.arange(n)
+    C = np.ascontiguousarray(cost.transpose(1, 2, 0))[at]  # (T, Q, S, M)
+    lt = np.ascontiguousarray(np.broadcast_to(log_trans, (M, S, S)).transpose(1, 2, 0))  # [i, j, model]
+    acc = np.empty_like(C)  # acc[t, q, j]: the best score of a path ending in state j at step t
+    np.negative(C[0], out=acc[0])
+    buf = np.empty(Q * S * S * M)
+    for t in range(1, T):
+        a = tl.going[t]
+        g = buf[:a * S * S * M].reshape(a, S, S, M)
+        np.add(acc[t - 1, :a, :, None, :], lt, out=g)
+        np.subtract(_tree_max(g), C[t, :a], out=acc[t, :a])
+    path = np.empty((T, Q, M), dtype=np.intp)
+    cur = np.empty((Q, M), dtype=np.intp)
+    into = np.arange(S)[:, None] * (S * M) + np.arange(M)  # (S, M): lt's flat index of [i, 0, model]
+    for t in range(T - 1, -1, -1):  # back from each sequence's end: the best predecessor
+        a, b = tl.going[t], tl.going[t + 1]
+        cur[b:a] = np.argmax(acc[t, b:a], axis=1)  # the sequences that end at t
+        path[t, :a] = cur[:a]
         if t:
-            before = np.argmax(acc[t - 1] + lt[models, 0, :, cur], axis=2)
-            cur = np.where(t < lengths, before, cur)
-    out = path[pos, :, row].T
+            g = np.take(lt, into + (cur[:a] * M)[:, None, :])  # (a, S, M): lt[i, cur, model]
+            g += acc[t - 1, :a]
+            cur[:a] = np.argmax(g, axis=1)
+    out = path[tl.pos, tl.slot].T
     return out[0] if single else out
+
+
+@lru_cache(maxsize=4)
+def _bit_tables(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """((n + 1)^2,) log(theta) - log(1 - theta) and log(1 - theta) at index c * (n + 1) + m, where
+    theta = (c + 1) / (m + 2): a bit's frequency with c of m segments on (c <= m <= n)."""
+    c, m = np.meshgrid(np.arange(n + 1.0), np.arange(n + 1.0), indexing="ij")
+    theta = (c + 1.0) / (m + 2.0)
+    with np.errstate(divide="ignore", invalid="ignore"):  # c > m: never looked up
+        on, off = np.log(theta), np.log1p(-theta)
+    return (on - off).ravel(), off.ravel()
 
 
 def bernoulli_costs(X: np.ndarray, states: np.ndarray, k: int) -> np.ndarray:
     """(..., N, k) -log P(x | state) of each segment's Booleans under each state's independent bits
-    (their frequencies among the state's segments, +1/+2); ``states`` (N,) or (M, N)."""
+    (their frequencies among the state's segments, +1/+2); ``states`` (N,) or (M, N).
+
+    The counts are exact integers; each (count, size) pair's logarithms are looked up in a table
+    of every pair when that table is the smaller."""
     Xf = X.astype(float)
-    onehot = np.eye(k)[states].swapaxes(-1, -2)  # (..., k, N)
-    theta = (onehot @ Xf + 1.0) / (onehot.sum(axis=-1)[..., None] + 2.0)  # (..., k, B)
-    on, off = np.log(theta), np.log1p(-theta)
-    return -(Xf @ (on - off).swapaxes(-1, -2) + off.sum(axis=-1)[..., None, :])
+    s = np.atleast_2d(states)
+    M, N = s.shape
+    rows, code = np.unique(X, axis=0, return_inverse=True)
+    cell = ((np.arange(M)[:, None] * k + s) * len(rows) + code.ravel()).ravel()
+    per_row = np.bincount(cell, minlength=M * k * len(rows)).reshape(M, k, len(rows))
+    size = per_row.sum(axis=-1)  # (M, k) segments in each state
+    on_bits = per_row.astype(float) @ rows.astype(float)  # (M, k, B) exact counts
+    if (N + 1) ** 2 <= on_bits.size:
+        odds_tab, off_tab = _bit_tables(N)
+        at = on_bits.astype(np.intp) * (N + 1) + size[..., None]
+        odds, off = odds_tab[at], off_tab[at]
+    else:
+        theta = (on_bits + 1.0) / (size[..., None] + 2.0)
+        off = np.log1p(-theta)
+        odds = np.log(theta) - off
+    out = -(Xf @ odds.swapaxes(-1, -2) + off.sum(axis=-1)[..., None, :])
+    return out if np.ndim(states) == 2 else out[0]
 
 
 def log_likelihood(X: np.ndarray, states: np.ndarray, sequences: np.ndarray, allowed: np.ndarray) -> np.ndarray:
