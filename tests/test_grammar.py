@@ -3,12 +3,15 @@
 import itertools
 
 import numpy as np
+import pytest
 
 from ringseg.core.model import ACTIONS
 from ringseg.identify.grammar import (
     CONTEXTS,
+    FLOOR,
     SUCCESSORS,
     allowed_transitions,
+    bernoulli_costs,
     context_transitions,
     decode_contexts,
     grammar_decode,
@@ -68,6 +71,52 @@ def test_viterbi_decodes_many_models_at_once_as_each_alone():
         total = [cost[m][np.arange(20), p].sum() - log_trans[m][p[:-1][same], p[1:][same]].sum()
                  for p in (paths[m], np.argmin(cost[m], axis=1))]
         assert total[0] <= total[1] + 1e-9
+
+
+def _textbook_viterbi(cost, log_trans, sequences):
+    """One model, one sequence at a time: every predecessor's sum, its maximum, the first argmax."""
+    out = []
+    for q in dict.fromkeys(sequences.tolist()):
+        c = cost[sequences == q]
+        acc = [-c[0]]
+        for t in range(1, len(c)):
+            acc.append(np.max(acc[-1][:, None] + log_trans, axis=0) - c[t])
+        path = [int(np.argmax(acc[-1]))]
+        for t in range(len(c) - 1, 0, -1):
+            path.append(int(np.argmax(acc[t - 1] + log_trans[:, path[-1]])))
+        out.extend(path[::-1])
+    return np.array(out)
+
+
+@pytest.mark.parametrize("call_elements", [0, 10 ** 12])  # every step by diagonal / every step dense
+def test_viterbi_is_the_textbook_recursion_bit_for_bit_with_floored_transitions(monkeypatch, call_elements):
+    import ringseg.identify.grammar as grammar
+
+    monkeypatch.setattr(grammar, "CALL_ELEMENTS", call_elements)
+    rng = np.random.default_rng(5)
+    allowed = context_transitions()
+    sequences = np.repeat([0, 1, 2, 3], [9, 1, 14, 6])  # sequences of unequal lengths
+    cost = np.round(rng.random((40, len(sequences), 9)) * 12) / 4  # coarse costs: ties between states
+    counts = rng.integers(0, 4, size=(40, 9, 9)).astype(float)
+    log_trans = grammar.log_transitions(counts, allowed)  # each disallowed transition at FLOOR
+    assert np.isclose(log_trans.min(), np.log(FLOOR))
+    paths = viterbi(cost, log_trans, sequences)
+    for m in range(len(cost)):
+        assert paths[m].tolist() == _textbook_viterbi(cost[m], log_trans[m], sequences).tolist()
+
+
+@pytest.mark.parametrize("models", [1, 30])  # the table of logarithms is the larger / the smaller
+def test_bernoulli_costs_are_the_frequencies_formula_bit_for_bit(models):
+    rng = np.random.default_rng(6)
+    X = rng.random((25, 28)) < 0.4
+    states = rng.integers(0, 9, size=(models, 25))
+    onehot = np.eye(9)[states].swapaxes(-1, -2)  # (M, 9, N)
+    theta = (onehot @ X.astype(float) + 1.0) / (onehot.sum(axis=-1)[..., None] + 2.0)
+    on, off = np.log(theta), np.log1p(-theta)
+    want = -(X.astype(float) @ (on - off).swapaxes(-1, -2) + off.sum(axis=-1)[..., None, :])
+    got = bernoulli_costs(X, states, 9)
+    assert got.shape == (models, 25, 9) and got.tobytes() == want.tobytes()
+    assert bernoulli_costs(X, states[0], 9).tobytes() == want[0].tobytes()
 
 
 def test_the_action_grammar_is_the_projection_of_the_contexts():

@@ -174,6 +174,59 @@ def _tree_max(w: np.ndarray) -> np.ndarray:
     return w[:, 0]
 
 
+#: A numpy call's own cost in element operations (a speed figure of the machine, not of the
+#: decoding): where a step's lanes are few, the step with fewer calls is the faster.
+CALL_ELEMENTS = 5000
+
+
+def _bands(lt: np.ndarray) -> tuple[float, list[tuple[int, int, int, np.ndarray]]]:
+    """The transitions of ``lt`` (S, S, M), ``[i, j, model]``, that can win a maximum over
+    predecessors, by diagonal: (the least log-probability of all, [(j - i, first j, last j + 1,
+    (last j + 1 - first j, M) log-probabilities)])."""
+    base = float(lt.min())
+    i, j = np.nonzero((lt != base).any(axis=2))
+    out = []
+    for d in np.unique(j - i):
+        on = j[j - i == d]
+        dst = np.arange(on.min(), on.max() + 1)
+        out.append((int(d), int(dst[0]), int(dst[-1]) + 1, np.ascontiguousarray(lt[dst - d, dst])))
+    return base, out
+
+
+def _forward(C: np.ndarray, lt: np.ndarray, going: np.ndarray) -> np.ndarray:
+    """(T, Q, S, M) the best score of a path ending in each state at each step: ``C`` (T, Q, S, M)
+    the emission costs, ``lt`` (S, S, M) ``[i, j, model]``; at step t the first ``going[t]`` slots.
+
+    Either all S x S sums and a tree of maxima, or by diagonal (the same maximum: a transition at the
+    least log-probability ``base`` of all never gives more than the best score + ``base``)."""
+    T, Q, S, M = C.shape
+    base, bands = _bands(lt)
+    width = sum(hi - lo for _, lo, hi, _ in bands)
+    saved = 2 * S * S - 2 * width - 2 * S  # element operations per lane, by diagonal
+    extra = CALL_ELEMENTS * (2 * len(bands) + 4 - 2 - int(np.ceil(np.log2(S))))
+    acc = np.empty_like(C)
+    np.negative(C[0], out=acc[0])
+    buf = np.empty(Q * S * S * M)
+    top = np.empty((Q, M))
+    for t in range(1, T):
+        a = going[t]
+        prev, out = acc[t - 1, :a], acc[t, :a]
+        if a * M * saved <= extra:
+            g = buf[:a * S * S * M].reshape(a, S, S, M)
+            np.add(prev[:, :, None, :], lt, out=g)
+            np.subtract(_tree_max(g), C[t, :a], out=out)
+            continue
+        np.max(prev, axis=1, out=top[:a])
+        top[:a] += base
+        out[...] = top[:a, None, :]
+        for d, lo, hi, v in bands:
+            w = buf[:a * (hi - lo) * M].reshape(a, hi - lo, M)
+            np.add(prev[:, lo - d:hi - d], v, out=w)
+            np.maximum(out[:, lo:hi], w, out=out[:, lo:hi])
+        out -= C[t, :a]
+    return acc
+
+
 def viterbi(cost: np.ndarray, log_trans: np.ndarray, sequences: np.ndarray) -> np.ndarray:
     """The least-cost state path of every sequence at once, for M models at once.
 
@@ -192,27 +245,20 @@ def viterbi(cost: np.ndarray, log_trans: np.ndarray, sequences: np.ndarray) -> n
     T, Q = len(tl.going) - 1, len(tl.lengths)
     at = np.zeros((T, Q), dtype=np.intp)  # the row of each (step, slot); a slot's steps past its end: row 0
     at[tl.pos, tl.slot] = np.arange(n)
-    C = np.ascontiguousarray(cost.transpose(1, 2, 0))[at]  # (T, Q, S, M)
     lt = np.ascontiguousarray(np.broadcast_to(log_trans, (M, S, S)).transpose(1, 2, 0))  # [i, j, model]
-    acc = np.empty_like(C)  # acc[t, q, j]: the best score of a path ending in state j at step t
-    np.negative(C[0], out=acc[0])
-    buf = np.empty(Q * S * S * M)
-    for t in range(1, T):
-        a = tl.going[t]
-        g = buf[:a * S * S * M].reshape(a, S, S, M)
-        np.add(acc[t - 1, :a, :, None, :], lt, out=g)
-        np.subtract(_tree_max(g), C[t, :a], out=acc[t, :a])
+    acc = _forward(np.ascontiguousarray(cost.transpose(1, 2, 0))[at], lt, tl.going)
     path = np.empty((T, Q, M), dtype=np.intp)
     cur = np.empty((Q, M), dtype=np.intp)
-    into = np.arange(S)[:, None] * (S * M) + np.arange(M)  # (S, M): lt's flat index of [i, 0, model]
+    into = np.ascontiguousarray(lt.transpose(2, 1, 0)).reshape(M * S, S)  # [model * S + j, i]
+    rows = np.arange(M) * S
     for t in range(T - 1, -1, -1):  # back from each sequence's end: the best predecessor
         a, b = tl.going[t], tl.going[t + 1]
         cur[b:a] = np.argmax(acc[t, b:a], axis=1)  # the sequences that end at t
         path[t, :a] = cur[:a]
         if t:
-            g = np.take(lt, into + (cur[:a] * M)[:, None, :])  # (a, S, M): lt[i, cur, model]
-            g += acc[t - 1, :a]
-            cur[:a] = np.argmax(g, axis=1)
+            g = np.take(into, rows + cur[:a], axis=0)  # (a, M, S): lt[i, cur, model]
+            g += acc[t - 1, :a].transpose(0, 2, 1)
+            cur[:a] = np.argmax(g, axis=2)
     out = path[tl.pos, tl.slot].T
     return out[0] if single else out
 
@@ -228,20 +274,33 @@ def _bit_tables(n: int) -> tuple[np.ndarray, np.ndarray]:
     return (on - off).ravel(), off.ravel()
 
 
+def _bit_counts(X: np.ndarray, states: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """((M, k) segments in each state, (M, k, B) how many of them have each bit on), exact: the bits
+    of a row packed as fields wide enough for N (sums of integers below 2^52 in float64)."""
+    M, N = states.shape
+    B = X.shape[1]
+    wide = max(1, N.bit_length())
+    fields = 52 // wide
+    cell = (np.arange(M)[:, None] * k + states).ravel()
+    size = np.bincount(cell, minlength=M * k).reshape(M, k)
+    on = np.empty((M * k, B))
+    for lo in range(0, B, fields):
+        shift = wide * np.arange(min(fields, B - lo))
+        packed = (X[:, lo:lo + fields].astype(np.int64) << shift).sum(axis=1).astype(float)
+        total = np.bincount(cell, weights=np.tile(packed, M), minlength=M * k).astype(np.int64)
+        on[:, lo:lo + len(shift)] = (total[:, None] >> shift) & ((1 << wide) - 1)
+    return size, on.reshape(M, k, B)
+
+
 def bernoulli_costs(X: np.ndarray, states: np.ndarray, k: int) -> np.ndarray:
     """(..., N, k) -log P(x | state) of each segment's Booleans under each state's independent bits
     (their frequencies among the state's segments, +1/+2); ``states`` (N,) or (M, N).
 
-    The counts are exact integers; each (count, size) pair's logarithms are looked up in a table
-    of every pair when that table is the smaller."""
-    Xf = X.astype(float)
+    Each (count, size) pair's logarithms are looked up in a table of every pair when that table is
+    the smaller."""
     s = np.atleast_2d(states)
-    M, N = s.shape
-    rows, code = np.unique(X, axis=0, return_inverse=True)
-    cell = ((np.arange(M)[:, None] * k + s) * len(rows) + code.ravel()).ravel()
-    per_row = np.bincount(cell, minlength=M * k * len(rows)).reshape(M, k, len(rows))
-    size = per_row.sum(axis=-1)  # (M, k) segments in each state
-    on_bits = per_row.astype(float) @ rows.astype(float)  # (M, k, B) exact counts
+    N = s.shape[1]
+    size, on_bits = _bit_counts(X, s, k)
     if (N + 1) ** 2 <= on_bits.size:
         odds_tab, off_tab = _bit_tables(N)
         at = on_bits.astype(np.intp) * (N + 1) + size[..., None]
@@ -250,7 +309,9 @@ def bernoulli_costs(X: np.ndarray, states: np.ndarray, k: int) -> np.ndarray:
         theta = (on_bits + 1.0) / (size[..., None] + 2.0)
         off = np.log1p(-theta)
         odds = np.log(theta) - off
-    out = -(Xf @ odds.swapaxes(-1, -2) + off.sum(axis=-1)[..., None, :])
+    out = X.astype(float) @ odds.swapaxes(-1, -2)
+    out += off.sum(axis=-1)[..., None, :]
+    np.negative(out, out=out)
     return out if np.ndim(states) == 2 else out[0]
 
 
