@@ -90,7 +90,7 @@ def _textbook_viterbi(cost, log_trans, sequences):
 
 @pytest.mark.parametrize("call_elements", [0, 10 ** 12])  # every step by diagonal / every step dense
 def test_viterbi_is_the_textbook_recursion_bit_for_bit_with_floored_transitions(monkeypatch, call_elements):
-    import ringseg.identify.grammar as grammar
+    from ringseg.identify import grammar
 
     monkeypatch.setattr(grammar, "CALL_ELEMENTS", call_elements)
     rng = np.random.default_rng(5)
