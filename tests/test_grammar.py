@@ -17,6 +17,7 @@ from ringseg.identify.grammar import (
     grammar_decode,
     hard_em,
     log_likelihood,
+    log_transitions,
     namings,
     viterbi,
 )
@@ -88,17 +89,13 @@ def _textbook_viterbi(cost, log_trans, sequences):
     return np.array(out)
 
 
-@pytest.mark.parametrize("call_elements", [0, 10 ** 12])  # every step by diagonal / every step dense
-def test_viterbi_is_the_textbook_recursion_bit_for_bit_with_floored_transitions(monkeypatch, call_elements):
-    from ringseg.identify import grammar
-
-    monkeypatch.setattr(grammar, "CALL_ELEMENTS", call_elements)
+def test_viterbi_is_the_textbook_recursion_bit_for_bit_with_floored_transitions():
     rng = np.random.default_rng(5)
     allowed = context_transitions()
     sequences = np.repeat([0, 1, 2, 3], [9, 1, 14, 6])  # sequences of unequal lengths
     cost = np.round(rng.random((40, len(sequences), 9)) * 12) / 4  # coarse costs: ties between states
     counts = rng.integers(0, 4, size=(40, 9, 9)).astype(float)
-    log_trans = grammar.log_transitions(counts, allowed)  # each disallowed transition at FLOOR
+    log_trans = log_transitions(counts, allowed)  # each disallowed transition at FLOOR
     assert np.isclose(log_trans.min(), np.log(FLOOR))
     paths = viterbi(cost, log_trans, sequences)
     for m in range(len(cost)):

@@ -164,67 +164,52 @@ def timelines(sequences: np.ndarray) -> Timelines:
     return Timelines(pos, slot_of[np.repeat(np.arange(len(starts)), lengths)], ordered, going)
 
 
-def _tree_max(w: np.ndarray) -> np.ndarray:
-    """The maximum over axis 1 of ``w``, in place, into ``w[:, 0]`` (returned)."""
-    r = w.shape[1]
-    while r > 1:
-        h = r // 2
-        np.maximum(w[:, :h], w[:, r - h:r], out=w[:, :h])
-        r -= h
-    return w[:, 0]
-
-
-#: A numpy call's own cost in element operations (a speed figure of the machine, not of the
-#: decoding): where a step's lanes are few, the step with fewer calls is the faster.
-CALL_ELEMENTS = 5000
-
-
-def _bands(lt: np.ndarray) -> tuple[float, list[tuple[int, int, int, np.ndarray]]]:
-    """The transitions of ``lt`` (S, S, M), ``[i, j, model]``, that can win a maximum over
-    predecessors, by diagonal: (the least log-probability of all, [(j - i, first j, last j + 1,
-    (last j + 1 - first j, M) log-probabilities)])."""
-    base = float(lt.min())
-    i, j = np.nonzero((lt != base).any(axis=2))
-    out = []
-    for d in np.unique(j - i):
-        on = j[j - i == d]
-        dst = np.arange(on.min(), on.max() + 1)
-        out.append((int(d), int(dst[0]), int(dst[-1]) + 1, np.ascontiguousarray(lt[dst - d, dst])))
-    return base, out
-
-
-def _forward(C: np.ndarray, lt: np.ndarray, going: np.ndarray) -> np.ndarray:
-    """(T, Q, S, M) the best score of a path ending in each state at each step: ``C`` (T, Q, S, M)
-    the emission costs, ``lt`` (S, S, M) ``[i, j, model]``; at step t the first ``going[t]`` slots.
-
-    Either all S x S sums and a tree of maxima, or by diagonal (the same maximum: a transition at the
-    least log-probability ``base`` of all never gives more than the best score + ``base``)."""
-    T, Q, S, M = C.shape
-    base, bands = _bands(lt)
-    width = sum(hi - lo for _, lo, hi, _ in bands)
-    saved = 2 * S * S - 2 * width - 2 * S  # element operations per lane, by diagonal
-    extra = CALL_ELEMENTS * (2 * len(bands) + 4 - 2 - int(np.ceil(np.log2(S))))
-    acc = np.empty_like(C)
-    np.negative(C[0], out=acc[0])
-    buf = np.empty(Q * S * S * M)
-    top = np.empty((Q, M))
+def _forward(E: np.ndarray, at: np.ndarray, lt: np.ndarray, going: np.ndarray) -> np.ndarray:
+    """(T, Q, S, M) the best score of a path ending in each state at each step: ``E`` (N, S, M) each
+    row's emission log-likelihoods (-cost), ``at`` (T, Q) the row of each (step, slot), ``lt``
+    (S, S, M) ``[i, j, model]``; at step t the first ``going[t]`` slots."""
+    N, S, M = E.shape
+    T, Q = at.shape
+    acc = np.empty((T, Q, S, M))
+    np.take(E, at[0], axis=0, out=acc[0])
+    g = np.empty(Q * S * S * M)
+    em = np.empty((Q, S, M))
     for t in range(1, T):
         a = going[t]
-        prev, out = acc[t - 1, :a], acc[t, :a]
-        if a * M * saved <= extra:
-            g = buf[:a * S * S * M].reshape(a, S, S, M)
-            np.add(prev[:, :, None, :], lt, out=g)
-            np.subtract(_tree_max(g), C[t, :a], out=out)
-            continue
-        np.max(prev, axis=1, out=top[:a])
-        top[:a] += base
-        out[...] = top[:a, None, :]
-        for d, lo, hi, v in bands:
-            w = buf[:a * (hi - lo) * M].reshape(a, hi - lo, M)
-            np.add(prev[:, lo - d:hi - d], v, out=w)
-            np.maximum(out[:, lo:hi], w, out=out[:, lo:hi])
-        out -= C[t, :a]
+        np.take(E, at[t, :a], axis=0, out=em[:a])
+        sums = g[:a * S * S * M].reshape(a, S, S, M)
+        np.add(acc[t - 1, :a, :, None, :], lt, out=sums)  # [slot, i, j, model]
+        np.max(sums, axis=1, out=acc[t, :a])
+        acc[t, :a] += em[:a]
     return acc
+
+
+def _backtrack(acc: np.ndarray, lt: np.ndarray, going: np.ndarray) -> np.ndarray:
+    """(T, Q, M) the best state path back from each sequence's end: the first of the best
+    predecessors; ``acc`` and ``lt``, ``going`` as :func:`_forward` gives and takes them."""
+    T, Q, S, M = acc.shape
+    path = np.empty((T, Q, M), dtype=np.intp)
+    cur = np.empty((Q, M), dtype=np.intp)
+    into = np.ascontiguousarray(lt.transpose(2, 1, 0)).reshape(M * S, S)  # [model * S + j, i]
+    rows = np.arange(M) * S
+    for t in range(T - 1, -1, -1):
+        a, b = going[t], going[t + 1]
+        cur[b:a] = np.argmax(acc[t, b:a], axis=1)  # the sequences that end at t
+        path[t, :a] = cur[:a]
+        if t:
+            g = np.take(into, rows + cur[:a], axis=0)  # (a, M, S): lt[i, cur, model]
+            g += acc[t - 1, :a].transpose(0, 2, 1)
+            cur[:a] = np.argmax(g, axis=2)
+    return path
+
+
+def _decode(E: np.ndarray, log_trans: np.ndarray, tl: Timelines) -> np.ndarray:
+    """(M, N) :func:`viterbi` of the emission log-likelihoods ``E`` (N, S, M) on timelines ``tl``."""
+    N, S, M = E.shape
+    at = np.zeros((len(tl.going) - 1, len(tl.lengths)), dtype=np.intp)  # a slot's steps past its end: row 0
+    at[tl.pos, tl.slot] = np.arange(N)
+    lt = np.ascontiguousarray(np.broadcast_to(log_trans, (M, S, S)).transpose(1, 2, 0))  # [i, j, model]
+    return _backtrack(_forward(E, at, lt, tl.going), lt, tl.going)[tl.pos, tl.slot].T
 
 
 def viterbi(cost: np.ndarray, log_trans: np.ndarray, sequences: np.ndarray) -> np.ndarray:
@@ -240,26 +225,7 @@ def viterbi(cost: np.ndarray, log_trans: np.ndarray, sequences: np.ndarray) -> n
     """
     single = cost.ndim == 2
     cost = cost[None] if single else cost
-    M, n, S = cost.shape
-    tl = timelines(np.asarray(sequences))
-    T, Q = len(tl.going) - 1, len(tl.lengths)
-    at = np.zeros((T, Q), dtype=np.intp)  # the row of each (step, slot); a slot's steps past its end: row 0
-    at[tl.pos, tl.slot] = np.arange(n)
-    lt = np.ascontiguousarray(np.broadcast_to(log_trans, (M, S, S)).transpose(1, 2, 0))  # [i, j, model]
-    acc = _forward(np.ascontiguousarray(cost.transpose(1, 2, 0))[at], lt, tl.going)
-    path = np.empty((T, Q, M), dtype=np.intp)
-    cur = np.empty((Q, M), dtype=np.intp)
-    into = np.ascontiguousarray(lt.transpose(2, 1, 0)).reshape(M * S, S)  # [model * S + j, i]
-    rows = np.arange(M) * S
-    for t in range(T - 1, -1, -1):  # back from each sequence's end: the best predecessor
-        a, b = tl.going[t], tl.going[t + 1]
-        cur[b:a] = np.argmax(acc[t, b:a], axis=1)  # the sequences that end at t
-        path[t, :a] = cur[:a]
-        if t:
-            g = np.take(into, rows + cur[:a], axis=0)  # (a, M, S): lt[i, cur, model]
-            g += acc[t - 1, :a].transpose(0, 2, 1)
-            cur[:a] = np.argmax(g, axis=2)
-    out = path[tl.pos, tl.slot].T
+    out = _decode(_to_lanes(cost, sign=-1.0), log_trans, timelines(np.asarray(sequences)))
     return out[0] if single else out
 
 
@@ -292,15 +258,28 @@ def _bit_counts(X: np.ndarray, states: np.ndarray, k: int) -> tuple[np.ndarray, 
     return size, on.reshape(M, k, B)
 
 
-def bernoulli_costs(X: np.ndarray, states: np.ndarray, k: int) -> np.ndarray:
-    """(..., N, k) -log P(x | state) of each segment's Booleans under each state's independent bits
-    (their frequencies among the state's segments, +1/+2); ``states`` (N,) or (M, N).
+def _to_lanes(cost: np.ndarray, add: np.ndarray | None = None, sign: float = 1.0) -> np.ndarray:
+    """(N, S, M) ``sign * (cost + add)`` of ``cost`` (M, N, S) and ``add`` (M, S) or none, a block of
+    64 models at a time (a transpose that stays in the cache)."""
+    M, N, S = cost.shape
+    out = np.empty((N, S, M))
+    for lo in range(0, M, 64):
+        part = cost[lo:lo + 64].transpose(1, 2, 0)
+        if add is not None:
+            np.add(part, add[lo:lo + 64].T, out=out[:, :, lo:lo + 64])
+        else:
+            out[:, :, lo:lo + 64] = part
+    if sign < 0:
+        np.negative(out, out=out)
+    return out
 
-    Each (count, size) pair's logarithms are looked up in a table of every pair when that table is
-    the smaller."""
-    s = np.atleast_2d(states)
-    N = s.shape[1]
-    size, on_bits = _bit_counts(X, s, k)
+
+def _bernoulli_fit(X: np.ndarray, states: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """((M, k, B) log(theta) - log(1 - theta), (M, k) the sum of log(1 - theta)) of each state's bits'
+    frequencies theta (+1/+2) under M decodings ``states`` (M, N). Each (count, size) pair's
+    logarithms are looked up in a table of every pair when that table is the smaller."""
+    N = states.shape[1]
+    size, on_bits = _bit_counts(X, states, k)
     if (N + 1) ** 2 <= on_bits.size:
         odds_tab, off_tab = _bit_tables(N)
         at = on_bits.astype(np.intp) * (N + 1) + size[..., None]
@@ -309,10 +288,24 @@ def bernoulli_costs(X: np.ndarray, states: np.ndarray, k: int) -> np.ndarray:
         theta = (on_bits + 1.0) / (size[..., None] + 2.0)
         off = np.log1p(-theta)
         odds = np.log(theta) - off
+    return odds, off.sum(axis=-1)
+
+
+def bernoulli_costs(X: np.ndarray, states: np.ndarray, k: int) -> np.ndarray:
+    """(..., N, k) -log P(x | state) of each segment's Booleans under each state's independent bits
+    (their frequencies among the state's segments, +1/+2); ``states`` (N,) or (M, N)."""
+    odds, off = _bernoulli_fit(X, np.atleast_2d(states), k)
     out = X.astype(float) @ odds.swapaxes(-1, -2)
-    out += off.sum(axis=-1)[..., None, :]
+    out += off[:, None, :]
     np.negative(out, out=out)
     return out if np.ndim(states) == 2 else out[0]
+
+
+def _bernoulli_scores(X: np.ndarray, states: np.ndarray, k: int) -> np.ndarray:
+    """(N, k, M) -:func:`bernoulli_costs` of M decodings ``states`` (M, N), laid out for
+    :func:`_decode`."""
+    odds, off = _bernoulli_fit(X, states, k)
+    return _to_lanes(X.astype(float) @ odds.swapaxes(-1, -2), off)
 
 
 def log_likelihood(X: np.ndarray, states: np.ndarray, sequences: np.ndarray, allowed: np.ndarray) -> np.ndarray:
@@ -333,9 +326,10 @@ def hard_em(X: np.ndarray, states: np.ndarray, sequences: np.ndarray, allowed: n
     k = allowed.shape[0]
     states = states.copy()
     going = np.arange(len(states))
+    tl = timelines(np.asarray(sequences))
     for _ in range(max_iter):
         s = states[going]
-        new = viterbi(bernoulli_costs(X, s, k), log_transitions(pair_counts(s, sequences, k), allowed), sequences)
+        new = _decode(_bernoulli_scores(X, s, k), log_transitions(pair_counts(s, sequences, k), allowed), tl)
         states[going] = new
         going = going[~(new == s).all(axis=1)]
         if not len(going):
@@ -356,9 +350,11 @@ def decode_contexts(X: np.ndarray, groups: np.ndarray, sequences: np.ndarray,
     flat = log_transitions(np.zeros(allowed.shape), allowed)
     best_states, best_ll = groups, -np.inf
     step = max(1, START_BLOCK_VALUES // max(1, len(groups) * len(CONTEXTS)))
+    tl = timelines(sequences)
     for lo in range(0, len(names), step):  # starts are independent: a block at a time bounds memory
-        keep = np.where(action_of[None, None, :] == names[lo:lo + step, groups][:, :, None], 0.0, -np.log(FLOOR))
-        decoded = hard_em(X, viterbi(keep, flat, sequences), sequences, allowed)
+        keep = action_of[None, :, None] == names[lo:lo + step, groups].T[:, None, :]  # (N, C, starts)
+        start = _decode(np.negative(np.where(keep, 0.0, -np.log(FLOOR))), flat, tl)  # keep each group's action
+        decoded = hard_em(X, start, sequences, allowed)
         ll = log_likelihood(X, decoded, sequences, allowed)
         i = int(np.argmax(ll))
         if ll[i] > best_ll:  # ties: the earlier start, as one argmax over all starts
