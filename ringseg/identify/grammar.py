@@ -168,7 +168,7 @@ def _forward(E: np.ndarray, at: np.ndarray, lt: np.ndarray, going: np.ndarray) -
     """(T, Q, S, M) the best score of a path ending in each state at each step: ``E`` (N, S, M) each
     row's emission log-likelihoods (-cost), ``at`` (T, Q) the row of each (step, slot), ``lt``
     (S, S, M) ``[i, j, model]``; at step t the first ``going[t]`` slots."""
-    N, S, M = E.shape
+    S, M = E.shape[1:]
     T, Q = at.shape
     acc = np.empty((T, Q, S, M))
     np.take(E, at[0], axis=0, out=acc[0])
