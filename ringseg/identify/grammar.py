@@ -141,12 +141,12 @@ def namings(states: np.ndarray, sequences: np.ndarray, allowed: np.ndarray) -> n
 
 
 class Timelines(NamedTuple):
-    """Where each of N rows sits on its timeline, the timelines ("slots") longest first."""
+    """N rows on timelines, taken step by step: at step t the rows of the timelines still going, the
+    longest timelines first (a timeline's "slot" is its place in that order)."""
 
-    pos: np.ndarray  #: (N,) each row's step on its timeline
-    slot: np.ndarray  #: (N,) its timeline's slot
-    lengths: np.ndarray  #: (Q,) the slots' lengths, non-increasing
-    going: np.ndarray  #: (T + 1,) how many slots have a step t (the last entry 0)
+    order: np.ndarray  #: (N,) the rows, step by step: step t's are ``order[first[t]:first[t + 1]]``
+    first: np.ndarray  #: (T + 1,) where each step's rows start in ``order`` (the last entry N)
+    going: np.ndarray  #: (T + 1,) how many timelines have a step t (the last entry 0)
 
 
 def timelines(sequences: np.ndarray) -> Timelines:
@@ -161,55 +161,54 @@ def timelines(sequences: np.ndarray) -> Timelines:
     pos = np.arange(n) - np.repeat(starts, lengths)
     ordered = lengths[order]
     going = (ordered[None, :] > np.arange(ordered[0] + 1)[:, None]).sum(axis=1)
-    return Timelines(pos, slot_of[np.repeat(np.arange(len(starts)), lengths)], ordered, going)
+    rows = np.lexsort((slot_of[np.repeat(np.arange(len(starts)), lengths)], pos))
+    return Timelines(rows, np.r_[0, np.cumsum(going)[:-1]], going)
 
 
-def _forward(E: np.ndarray, at: np.ndarray, lt: np.ndarray, going: np.ndarray) -> np.ndarray:
-    """(T, Q, S, M) the best score of a path ending in each state at each step: ``E`` (N, S, M) each
-    row's emission log-likelihoods (-cost), ``at`` (T, Q) the row of each (step, slot), ``lt``
-    (S, S, M) ``[i, j, model]``; at step t the first ``going[t]`` slots."""
+def _forward(E: np.ndarray, lt: np.ndarray, tl: Timelines) -> np.ndarray:
+    """(N, S, M) the best score of a path ending in each state at each row, the rows step by step as
+    ``tl`` orders them: ``E`` (N, S, M) their emission log-likelihoods (-cost), ``lt`` (S, S, M)
+    ``[i, j, model]``."""
     S, M = E.shape[1:]
-    T, Q = at.shape
-    acc = np.empty((T, Q, S, M))
-    np.take(E, at[0], axis=0, out=acc[0])
-    g = np.empty(Q * S * S * M)
-    em = np.empty((Q, S, M))
-    for t in range(1, T):
-        a = going[t]
-        np.take(E, at[t, :a], axis=0, out=em[:a])
+    acc = np.empty_like(E)
+    acc[:tl.first[1]] = E[:tl.first[1]]
+    g = np.empty(tl.going[0] * S * S * M)
+    for t in range(1, len(tl.going) - 1):
+        a, lo, hi = tl.going[t], tl.first[t], tl.first[t + 1]
         sums = g[:a * S * S * M].reshape(a, S, S, M)
-        np.add(acc[t - 1, :a, :, None, :], lt, out=sums)  # [slot, i, j, model]
-        np.max(sums, axis=1, out=acc[t, :a])
-        acc[t, :a] += em[:a]
+        np.add(acc[tl.first[t - 1]:tl.first[t - 1] + a, :, None, :], lt, out=sums)  # [slot, i, j, model]
+        np.max(sums, axis=1, out=acc[lo:hi])
+        acc[lo:hi] += E[lo:hi]
     return acc
 
 
-def _backtrack(acc: np.ndarray, lt: np.ndarray, going: np.ndarray) -> np.ndarray:
-    """(T, Q, M) the best state path back from each sequence's end: the first of the best
-    predecessors; ``acc`` and ``lt``, ``going`` as :func:`_forward` gives and takes them."""
-    T, Q, S, M = acc.shape
-    path = np.empty((T, Q, M), dtype=np.intp)
-    cur = np.empty((Q, M), dtype=np.intp)
+def _backtrack(acc: np.ndarray, lt: np.ndarray, tl: Timelines) -> np.ndarray:
+    """(N, M) the best state path back from each sequence's end, the first of the best predecessors;
+    rows, ``acc`` and ``lt`` as :func:`_forward` gives and takes them."""
+    S, M = acc.shape[1:]
+    path = np.empty(acc.shape[::2], dtype=np.intp)
+    cur = np.empty((tl.going[0], M), dtype=np.intp)
     into = np.ascontiguousarray(lt.transpose(2, 1, 0)).reshape(M * S, S)  # [model * S + j, i]
     rows = np.arange(M) * S
-    for t in range(T - 1, -1, -1):
-        a, b = going[t], going[t + 1]
-        cur[b:a] = np.argmax(acc[t, b:a], axis=1)  # the sequences that end at t
-        path[t, :a] = cur[:a]
+    for t in range(len(tl.going) - 2, -1, -1):
+        a, b, lo = tl.going[t], tl.going[t + 1], tl.first[t]
+        cur[b:a] = np.argmax(acc[lo + b:lo + a], axis=1)  # the sequences that end at t
+        path[lo:lo + a] = cur[:a]
         if t:
             g = np.take(into, rows + cur[:a], axis=0)  # (a, M, S): lt[i, cur, model]
-            g += acc[t - 1, :a].transpose(0, 2, 1)
+            g += acc[tl.first[t - 1]:tl.first[t - 1] + a].transpose(0, 2, 1)
             cur[:a] = np.argmax(g, axis=2)
     return path
 
 
 def _decode(E: np.ndarray, log_trans: np.ndarray, tl: Timelines) -> np.ndarray:
-    """(M, N) :func:`viterbi` of the emission log-likelihoods ``E`` (N, S, M) on timelines ``tl``."""
-    N, S, M = E.shape
-    at = np.zeros((len(tl.going) - 1, len(tl.lengths)), dtype=np.intp)  # a slot's steps past its end: row 0
-    at[tl.pos, tl.slot] = np.arange(N)
+    """(M, N) :func:`viterbi` of the emission log-likelihoods ``E`` (N, S, M), the rows step by step as
+    ``tl`` orders them; the result in row order."""
+    S, M = E.shape[1:]
     lt = np.ascontiguousarray(np.broadcast_to(log_trans, (M, S, S)).transpose(1, 2, 0))  # [i, j, model]
-    return _backtrack(_forward(E, at, lt, tl.going), lt, tl.going)[tl.pos, tl.slot].T
+    out = np.empty((M, len(E)), dtype=np.intp)
+    out[:, tl.order] = _backtrack(_forward(E, lt, tl), lt, tl).T
+    return out
 
 
 def viterbi(cost: np.ndarray, log_trans: np.ndarray, sequences: np.ndarray) -> np.ndarray:
@@ -225,7 +224,8 @@ def viterbi(cost: np.ndarray, log_trans: np.ndarray, sequences: np.ndarray) -> n
     """
     single = cost.ndim == 2
     cost = cost[None] if single else cost
-    out = _decode(_to_lanes(cost, sign=-1.0), log_trans, timelines(np.asarray(sequences)))
+    tl = timelines(np.asarray(sequences))
+    out = _decode(_to_lanes(cost, tl.order, sign=-1.0), log_trans, tl)
     return out[0] if single else out
 
 
@@ -258,13 +258,13 @@ def _bit_counts(X: np.ndarray, states: np.ndarray, k: int) -> tuple[np.ndarray, 
     return size, on.reshape(M, k, B)
 
 
-def _to_lanes(cost: np.ndarray, add: np.ndarray | None = None, sign: float = 1.0) -> np.ndarray:
-    """(N, S, M) ``sign * (cost + add)`` of ``cost`` (M, N, S) and ``add`` (M, S) or none, a block of
-    64 models at a time (a transpose that stays in the cache)."""
+def _to_lanes(cost: np.ndarray, order: np.ndarray, add: np.ndarray | None = None, sign: float = 1.0) -> np.ndarray:
+    """(N, S, M) ``sign * (cost + add)`` of ``cost`` (M, N, S) and ``add`` (M, S) or none, the rows in
+    ``order``; a block of 64 models at a time (a transpose that stays in the cache)."""
     M, N, S = cost.shape
     out = np.empty((N, S, M))
     for lo in range(0, M, 64):
-        part = cost[lo:lo + 64].transpose(1, 2, 0)
+        part = np.take(cost[lo:lo + 64], order, axis=1).transpose(1, 2, 0)
         if add is not None:
             np.add(part, add[lo:lo + 64].T, out=out[:, :, lo:lo + 64])
         else:
@@ -301,11 +301,11 @@ def bernoulli_costs(X: np.ndarray, states: np.ndarray, k: int) -> np.ndarray:
     return out if np.ndim(states) == 2 else out[0]
 
 
-def _bernoulli_scores(X: np.ndarray, states: np.ndarray, k: int) -> np.ndarray:
-    """(N, k, M) -:func:`bernoulli_costs` of M decodings ``states`` (M, N), laid out for
-    :func:`_decode`."""
+def _bernoulli_scores(X: np.ndarray, states: np.ndarray, k: int, order: np.ndarray) -> np.ndarray:
+    """(N, k, M) -:func:`bernoulli_costs` of M decodings ``states`` (M, N), the rows in ``order``, laid
+    out for :func:`_decode`."""
     odds, off = _bernoulli_fit(X, states, k)
-    return _to_lanes(X.astype(float) @ odds.swapaxes(-1, -2), off)
+    return _to_lanes(X.astype(float) @ odds.swapaxes(-1, -2), order, off)
 
 
 def log_likelihood(X: np.ndarray, states: np.ndarray, sequences: np.ndarray, allowed: np.ndarray) -> np.ndarray:
@@ -329,7 +329,7 @@ def hard_em(X: np.ndarray, states: np.ndarray, sequences: np.ndarray, allowed: n
     tl = timelines(np.asarray(sequences))
     for _ in range(max_iter):
         s = states[going]
-        new = _decode(_bernoulli_scores(X, s, k), log_transitions(pair_counts(s, sequences, k), allowed), tl)
+        new = _decode(_bernoulli_scores(X, s, k, tl.order), log_transitions(pair_counts(s, sequences, k), allowed), tl)
         states[going] = new
         going = going[~(new == s).all(axis=1)]
         if not len(going):
@@ -352,7 +352,7 @@ def decode_contexts(X: np.ndarray, groups: np.ndarray, sequences: np.ndarray,
     step = max(1, START_BLOCK_VALUES // max(1, len(groups) * len(CONTEXTS)))
     tl = timelines(sequences)
     for lo in range(0, len(names), step):  # starts are independent: a block at a time bounds memory
-        keep = action_of[None, :, None] == names[lo:lo + step, groups].T[:, None, :]  # (N, C, starts)
+        keep = action_of[None, :, None] == names[lo:lo + step, groups[tl.order]].T[:, None, :]  # (N, C, starts)
         start = _decode(np.negative(np.where(keep, 0.0, -np.log(FLOOR))), flat, tl)  # keep each group's action
         decoded = hard_em(X, start, sequences, allowed)
         ll = log_likelihood(X, decoded, sequences, allowed)
