@@ -184,6 +184,23 @@ def test_grammar_decode_keeps_the_most_likely_of_its_starts():
     assert actions.tolist() == action_of[contexts].tolist() and (cost > 0).all()
 
 
+def test_the_search_keeps_the_largest_log_likelihood_of_the_hard_em_decodings_bit_for_bit():
+    truth, sequences = _two_recordings()
+    rng = np.random.default_rng(8)
+    X = ((rng.random((6, 28)) < 0.5)[truth]) ^ (rng.random((len(truth), 28)) < 0.2)
+    groups = rng.permutation(6)[truth]
+    groups[rng.random(len(truth)) < 0.3] = 0
+    allowed = context_transitions()
+    action_of = np.array([ACTIONS.index(a) for a in CONTEXTS.values()])
+    names = namings(groups, sequences, allowed_transitions(found=False))
+    keep = np.where(action_of[None, None, :] == names[:, groups][:, :, None], 0.0, -np.log(FLOOR))
+    flat = log_transitions(np.zeros(allowed.shape), allowed)
+    decoded = hard_em(X, viterbi(keep, flat, sequences), sequences, allowed)
+    ll = log_likelihood(X, decoded, sequences, allowed)
+    states, got = decode_contexts(X, groups, sequences)
+    assert got == ll.max() and states.tolist() == decoded[np.argmax(ll)].tolist()
+
+
 def test_the_starts_in_blocks_give_the_decoding_of_one_block(monkeypatch):
     import ringseg.identify.grammar as grammar
 

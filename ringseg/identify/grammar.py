@@ -311,30 +311,51 @@ def _bernoulli_scores(X: np.ndarray, states: np.ndarray, k: int, order: np.ndarr
 def log_likelihood(X: np.ndarray, states: np.ndarray, sequences: np.ndarray, allowed: np.ndarray) -> np.ndarray:
     """(M,) the joint log-likelihood (nats) of the Booleans ``X`` (N, B) and M decodings ``states``
     (M, N) under each decoding's own fitted model (emissions and transitions)."""
+    cost = np.take_along_axis(bernoulli_costs(X, states, allowed.shape[0]), states[:, :, None], axis=2)[:, :, 0]
+    return _transitions_ll(states, sequences, allowed) - cost.sum(axis=1)
+
+
+def _transitions_ll(states: np.ndarray, sequences: np.ndarray, allowed: np.ndarray) -> np.ndarray:
+    """(M,) the log-probability (nats) of the transitions of M decodings ``states`` (M, N), each under
+    its own fitted transitions."""
     k = allowed.shape[0]
     rows = np.arange(len(states))[:, None]
-    cost = np.take_along_axis(bernoulli_costs(X, states, k), states[:, :, None], axis=2)[:, :, 0]
     same = sequences[1:] == sequences[:-1]
     lt = log_transitions(pair_counts(states, sequences, k), allowed)
-    return lt[rows, states[:, :-1][:, same], states[:, 1:][:, same]].sum(axis=1) - cost.sum(axis=1)
+    return lt[rows, states[:, :-1][:, same], states[:, 1:][:, same]].sum(axis=1)
 
 
 def hard_em(X: np.ndarray, states: np.ndarray, sequences: np.ndarray, allowed: np.ndarray,
             max_iter: int = 50) -> np.ndarray:
     """(M, N) the hard-EM decodings from M starts ``states`` (M, N): refit, decode, until each start's
     decoding stops changing (at most ``max_iter`` rounds)."""
+    return _hard_em(X, states, np.asarray(sequences), allowed, max_iter)[0]
+
+
+def _hard_em(X: np.ndarray, states: np.ndarray, sequences: np.ndarray, allowed: np.ndarray,
+             max_iter: int = 50) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`hard_em` and (M,) each decoding's :func:`log_likelihood`, the emission costs of a start
+    that stops changing taken from its last round."""
     k = allowed.shape[0]
     states = states.copy()
+    cost = np.empty(states.shape)  # each decoding's -log P of its segments' Booleans
     going = np.arange(len(states))
-    tl = timelines(np.asarray(sequences))
+    tl = timelines(sequences)
+    at = np.empty_like(tl.order)
+    at[tl.order] = np.arange(len(at))  # where each row is in the step-by-step order
     for _ in range(max_iter):
         s = states[going]
-        new = _decode(_bernoulli_scores(X, s, k, tl.order), log_transitions(pair_counts(s, sequences, k), allowed), tl)
+        scores = _bernoulli_scores(X, s, k, tl.order)
+        new = _decode(scores, log_transitions(pair_counts(s, sequences, k), allowed), tl)
         states[going] = new
-        going = going[~(new == s).all(axis=1)]
+        done = np.flatnonzero((new == s).all(axis=1))
+        cost[going[done]] = np.negative(scores[at[None, :], s[done], done[:, None]])
+        going = np.delete(going, done)
         if not len(going):
             break
-    return states
+    if len(going):
+        cost[going] = np.take_along_axis(bernoulli_costs(X, states[going], k), states[going][:, :, None], axis=2)[:, :, 0]
+    return states, _transitions_ll(states, sequences, allowed) - cost.sum(axis=1)
 
 
 def decode_contexts(X: np.ndarray, groups: np.ndarray, sequences: np.ndarray,
@@ -354,8 +375,7 @@ def decode_contexts(X: np.ndarray, groups: np.ndarray, sequences: np.ndarray,
     for lo in range(0, len(names), step):  # starts are independent: a block at a time bounds memory
         keep = action_of[None, :, None] == names[lo:lo + step, groups[tl.order]].T[:, None, :]  # (N, C, starts)
         start = _decode(np.negative(np.where(keep, 0.0, -np.log(FLOOR))), flat, tl)  # keep each group's action
-        decoded = hard_em(X, start, sequences, allowed)
-        ll = log_likelihood(X, decoded, sequences, allowed)
+        decoded, ll = _hard_em(X, start, sequences, allowed)
         i = int(np.argmax(ll))
         if ll[i] > best_ll:  # ties: the earlier start, as one argmax over all starts
             best_states, best_ll = decoded[i], float(ll[i])
