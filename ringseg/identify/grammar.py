@@ -218,8 +218,8 @@ def viterbi(cost: np.ndarray, log_trans: np.ndarray, sequences: np.ndarray) -> n
     transition probabilities; uniform start; ``sequences``: (N,) which sequence each row is on (one
     sequence's rows consecutive). Returns (N,) or (M, N) state indices; ties: the lower state.
 
-    The scores are laid out (step, sequence, state, model), the sequences longest first so that the
-    ones still going at a step come first; a step is the same additions and maxima as
+    The scores are laid out (row, state, model), the rows step by step (:class:`Timelines`): a step
+    is one sum of every (predecessor, state) pair and one maximum, the same additions and maxima as
     ``max_i(acc[t-1, i] + log_trans[i, j]) - cost[t, j]`` in any layout.
     """
     single = cost.ndim == 2
@@ -355,6 +355,8 @@ def _hard_em(X: np.ndarray, states: np.ndarray, sequences: np.ndarray, allowed: 
             break
     if len(going):
         cost[going] = np.take_along_axis(bernoulli_costs(X, states[going], k), states[going][:, :, None], axis=2)[:, :, 0]
+    # log_likelihood's terms value for value, summed as it sums them: the costs a C-ordered (M, N)
+    # array, the transitions over all M decodings at once
     return states, _transitions_ll(states, sequences, allowed) - cost.sum(axis=1)
 
 
@@ -373,7 +375,7 @@ def decode_contexts(X: np.ndarray, groups: np.ndarray, sequences: np.ndarray,
     step = max(1, START_BLOCK_VALUES // max(1, len(groups) * len(CONTEXTS)))
     tl = timelines(sequences)
     for lo in range(0, len(names), step):  # starts are independent: a block at a time bounds memory
-        keep = action_of[None, :, None] == names[lo:lo + step, groups[tl.order]].T[:, None, :]  # (N, C, starts)
+        keep = action_of[None, :, None] == names[lo:lo + step, groups[tl.order]].T[:, None, :]  # (N, C, starts), rows step by step
         start = _decode(np.negative(np.where(keep, 0.0, -np.log(FLOOR))), flat, tl)  # keep each group's action
         decoded, ll = _hard_em(X, start, sequences, allowed)
         i = int(np.argmax(ll))
