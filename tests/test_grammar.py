@@ -3,17 +3,21 @@
 import itertools
 
 import numpy as np
+import pytest
 
 from ringseg.core.model import ACTIONS
 from ringseg.identify.grammar import (
     CONTEXTS,
+    FLOOR,
     SUCCESSORS,
     allowed_transitions,
+    bernoulli_costs,
     context_transitions,
     decode_contexts,
     grammar_decode,
     hard_em,
     log_likelihood,
+    log_transitions,
     namings,
     viterbi,
 )
@@ -68,6 +72,48 @@ def test_viterbi_decodes_many_models_at_once_as_each_alone():
         total = [cost[m][np.arange(20), p].sum() - log_trans[m][p[:-1][same], p[1:][same]].sum()
                  for p in (paths[m], np.argmin(cost[m], axis=1))]
         assert total[0] <= total[1] + 1e-9
+
+
+def _textbook_viterbi(cost, log_trans, sequences):
+    """One model, one sequence at a time: every predecessor's sum, its maximum, the first argmax."""
+    out = []
+    for q in dict.fromkeys(sequences.tolist()):
+        c = cost[sequences == q]
+        acc = [-c[0]]
+        for t in range(1, len(c)):
+            acc.append(np.max(acc[-1][:, None] + log_trans, axis=0) - c[t])
+        path = [int(np.argmax(acc[-1]))]
+        for t in range(len(c) - 1, 0, -1):
+            path.append(int(np.argmax(acc[t - 1] + log_trans[:, path[-1]])))
+        out.extend(path[::-1])
+    return np.array(out)
+
+
+def test_viterbi_is_the_textbook_recursion_bit_for_bit_with_floored_transitions():
+    rng = np.random.default_rng(5)
+    allowed = context_transitions()
+    sequences = np.repeat([0, 1, 2, 3], [9, 1, 14, 6])  # sequences of unequal lengths
+    cost = np.round(rng.random((40, len(sequences), 9)) * 12) / 4  # coarse costs: ties between states
+    counts = rng.integers(0, 4, size=(40, 9, 9)).astype(float)
+    log_trans = log_transitions(counts, allowed)  # each disallowed transition at FLOOR
+    assert np.isclose(log_trans.min(), np.log(FLOOR))
+    paths = viterbi(cost, log_trans, sequences)
+    for m in range(len(cost)):
+        assert paths[m].tolist() == _textbook_viterbi(cost[m], log_trans[m], sequences).tolist()
+
+
+@pytest.mark.parametrize("models", [1, 30])  # the table of logarithms is the larger / the smaller
+def test_bernoulli_costs_are_the_frequencies_formula_bit_for_bit(models):
+    rng = np.random.default_rng(6)
+    X = rng.random((25, 28)) < 0.4
+    states = rng.integers(0, 9, size=(models, 25))
+    onehot = np.eye(9)[states].swapaxes(-1, -2)  # (M, 9, N)
+    theta = (onehot @ X.astype(float) + 1.0) / (onehot.sum(axis=-1)[..., None] + 2.0)
+    on, off = np.log(theta), np.log1p(-theta)
+    want = -(X.astype(float) @ (on - off).swapaxes(-1, -2) + off.sum(axis=-1)[..., None, :])
+    got = bernoulli_costs(X, states, 9)
+    assert got.shape == (models, 25, 9) and got.tobytes() == want.tobytes()
+    assert bernoulli_costs(X, states[0], 9).tobytes() == want[0].tobytes()
 
 
 def test_the_action_grammar_is_the_projection_of_the_contexts():
@@ -136,6 +182,23 @@ def test_grammar_decode_keeps_the_most_likely_of_its_starts():
     actions, cost = grammar_decode(X, groups, sequences)
     action_of = np.array([ACTIONS.index(CONTEXTS[c]) for c in CONTEXTS])
     assert actions.tolist() == action_of[contexts].tolist() and (cost > 0).all()
+
+
+def test_the_search_keeps_the_largest_log_likelihood_of_the_hard_em_decodings_bit_for_bit():
+    truth, sequences = _two_recordings()
+    rng = np.random.default_rng(8)
+    X = ((rng.random((6, 28)) < 0.5)[truth]) ^ (rng.random((len(truth), 28)) < 0.2)
+    groups = rng.permutation(6)[truth]
+    groups[rng.random(len(truth)) < 0.3] = 0
+    allowed = context_transitions()
+    action_of = np.array([ACTIONS.index(a) for a in CONTEXTS.values()])
+    names = namings(groups, sequences, allowed_transitions(found=False))
+    keep = np.where(action_of[None, None, :] == names[:, groups][:, :, None], 0.0, -np.log(FLOOR))
+    flat = log_transitions(np.zeros(allowed.shape), allowed)
+    decoded = hard_em(X, viterbi(keep, flat, sequences), sequences, allowed)
+    ll = log_likelihood(X, decoded, sequences, allowed)
+    states, got = decode_contexts(X, groups, sequences)
+    assert got == ll.max() and states.tolist() == decoded[np.argmax(ll)].tolist()
 
 
 def test_the_starts_in_blocks_give_the_decoding_of_one_block(monkeypatch):

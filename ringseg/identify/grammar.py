@@ -25,7 +25,9 @@ A segment's distance to its group is its emission cost (-log P, nats): the retri
 
 from __future__ import annotations
 
+from functools import lru_cache
 from itertools import permutations
+from typing import NamedTuple
 
 import numpy as np
 
@@ -138,80 +140,224 @@ def namings(states: np.ndarray, sequences: np.ndarray, allowed: np.ndarray) -> n
     return perms[np.argsort(-scores, kind="stable")]
 
 
+class Timelines(NamedTuple):
+    """N rows on timelines, taken step by step: at step t the rows of the timelines still going, the
+    longest timelines first (a timeline's "slot" is its place in that order)."""
+
+    order: np.ndarray  #: (N,) the rows, step by step: step t's are ``order[first[t]:first[t + 1]]``
+    first: np.ndarray  #: (T + 1,) where each step's rows start in ``order`` (the last entry N)
+    going: np.ndarray  #: (T + 1,) how many timelines have a step t (the last entry 0)
+
+
+def timelines(sequences: np.ndarray) -> Timelines:
+    """The :class:`Timelines` of ``sequences`` (N,): which sequence each row is on, one sequence's rows
+    consecutive."""
+    n = len(sequences)
+    starts = np.flatnonzero(np.r_[True, sequences[1:] != sequences[:-1]])
+    lengths = np.diff(np.r_[starts, n])
+    order = np.argsort(-lengths, kind="stable")
+    slot_of = np.empty_like(order)
+    slot_of[order] = np.arange(len(order))
+    pos = np.arange(n) - np.repeat(starts, lengths)
+    ordered = lengths[order]
+    going = (ordered[None, :] > np.arange(ordered[0] + 1)[:, None]).sum(axis=1)
+    rows = np.lexsort((slot_of[np.repeat(np.arange(len(starts)), lengths)], pos))
+    return Timelines(rows, np.r_[0, np.cumsum(going)[:-1]], going)
+
+
+def _forward(E: np.ndarray, lt: np.ndarray, tl: Timelines) -> np.ndarray:
+    """(N, S, M) the best score of a path ending in each state at each row, the rows step by step as
+    ``tl`` orders them: ``E`` (N, S, M) their emission log-likelihoods (-cost), ``lt`` (S, S, M)
+    ``[i, j, model]``."""
+    S, M = E.shape[1:]
+    acc = np.empty_like(E)
+    acc[:tl.first[1]] = E[:tl.first[1]]
+    g = np.empty(tl.going[0] * S * S * M)
+    for t in range(1, len(tl.going) - 1):
+        a, lo, hi = tl.going[t], tl.first[t], tl.first[t + 1]
+        sums = g[:a * S * S * M].reshape(a, S, S, M)
+        np.add(acc[tl.first[t - 1]:tl.first[t - 1] + a, :, None, :], lt, out=sums)  # [slot, i, j, model]
+        np.max(sums, axis=1, out=acc[lo:hi])
+        acc[lo:hi] += E[lo:hi]
+    return acc
+
+
+def _backtrack(acc: np.ndarray, lt: np.ndarray, tl: Timelines) -> np.ndarray:
+    """(N, M) the best state path back from each sequence's end, the first of the best predecessors;
+    rows, ``acc`` and ``lt`` as :func:`_forward` gives and takes them."""
+    S, M = acc.shape[1:]
+    path = np.empty(acc.shape[::2], dtype=np.intp)
+    cur = np.empty((tl.going[0], M), dtype=np.intp)
+    into = np.ascontiguousarray(lt.transpose(2, 1, 0)).reshape(M * S, S)  # [model * S + j, i]
+    rows = np.arange(M) * S
+    for t in range(len(tl.going) - 2, -1, -1):
+        a, b, lo = tl.going[t], tl.going[t + 1], tl.first[t]
+        cur[b:a] = np.argmax(acc[lo + b:lo + a], axis=1)  # the sequences that end at t
+        path[lo:lo + a] = cur[:a]
+        if t:
+            g = np.take(into, rows + cur[:a], axis=0)  # (a, M, S): lt[i, cur, model]
+            g += acc[tl.first[t - 1]:tl.first[t - 1] + a].transpose(0, 2, 1)
+            cur[:a] = np.argmax(g, axis=2)
+    return path
+
+
+def _decode(E: np.ndarray, log_trans: np.ndarray, tl: Timelines) -> np.ndarray:
+    """(M, N) :func:`viterbi` of the emission log-likelihoods ``E`` (N, S, M), the rows step by step as
+    ``tl`` orders them; the result in row order."""
+    S, M = E.shape[1:]
+    lt = np.ascontiguousarray(np.broadcast_to(log_trans, (M, S, S)).transpose(1, 2, 0))  # [i, j, model]
+    out = np.empty((M, len(E)), dtype=np.intp)
+    out[:, tl.order] = _backtrack(_forward(E, lt, tl), lt, tl).T
+    return out
+
+
 def viterbi(cost: np.ndarray, log_trans: np.ndarray, sequences: np.ndarray) -> np.ndarray:
     """The least-cost state path of every sequence at once, for M models at once.
 
     ``cost``: (N, S) or (M, N, S) emission costs (nats); ``log_trans``: (S, S) or (M, S, S) log
     transition probabilities; uniform start; ``sequences``: (N,) which sequence each row is on (one
-    sequence's rows consecutive). Returns (N,) or (M, N) state indices.
+    sequence's rows consecutive). Returns (N,) or (M, N) state indices; ties: the lower state.
+
+    The scores are laid out (row, state, model), the rows step by step (:class:`Timelines`): a step
+    is one sum of every (predecessor, state) pair and one maximum, the same additions and maxima as
+    ``max_i(acc[t-1, i] + log_trans[i, j]) - cost[t, j]`` in any layout.
     """
     single = cost.ndim == 2
     cost = cost[None] if single else cost
-    M, n, S = cost.shape
-    lt = np.broadcast_to(log_trans, (M, S, S))[:, None]  # (M, 1, S, S)
-    starts = np.flatnonzero(np.r_[True, sequences[1:] != sequences[:-1]])
-    lengths = np.diff(np.r_[starts, n])
-    pos = np.arange(n) - np.repeat(starts, lengths)
-    row = np.repeat(np.arange(len(starts)), lengths)
-    C = np.zeros((lengths.max(), M, len(starts), S))
-    C[pos, :, row] = cost.transpose(1, 0, 2)
-    acc = np.empty_like(C)  # acc[t]: the best score of a path ending in each state at t
-    acc[0] = -C[0]
-    for t in range(1, len(C)):  # the max over the previous state, one previous state at a time (faster)
-        best = acc[t - 1][..., 0:1] + lt[:, :, 0]
-        for i in range(1, S):
-            np.maximum(best, acc[t - 1][..., i:i + 1] + lt[:, :, i], out=best)
-        acc[t] = best - C[t]
-    path = np.zeros(C.shape[:3], dtype=int)
-    cur = np.zeros((M, len(starts)), dtype=int)
-    models = np.arange(M)[:, None]
-    for t in range(len(C) - 1, -1, -1):  # back from each sequence's end: the best predecessor
-        last = lengths - 1 == t
-        cur[:, last] = np.argmax(acc[t][:, last], axis=2)
-        path[t] = cur
-        if t:
-            before = np.argmax(acc[t - 1] + lt[models, 0, :, cur], axis=2)
-            cur = np.where(t < lengths, before, cur)
-    out = path[pos, :, row].T
+    tl = timelines(np.asarray(sequences))
+    out = _decode(_to_lanes(cost, tl.order, sign=-1.0), log_trans, tl)
     return out[0] if single else out
+
+
+@lru_cache(maxsize=4)
+def _bit_tables(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """((n + 1)^2,) log(theta) - log(1 - theta) and log(1 - theta) at index c * (n + 1) + m, where
+    theta = (c + 1) / (m + 2): a bit's frequency with c of m segments on (c <= m <= n)."""
+    c, m = np.meshgrid(np.arange(n + 1.0), np.arange(n + 1.0), indexing="ij")
+    theta = (c + 1.0) / (m + 2.0)
+    with np.errstate(divide="ignore", invalid="ignore"):  # c > m: never looked up
+        on, off = np.log(theta), np.log1p(-theta)
+    return (on - off).ravel(), off.ravel()
+
+
+def _bit_counts(X: np.ndarray, states: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """((M, k) segments in each state, (M, k, B) how many of them have each bit on), exact: the bits
+    of a row packed as fields wide enough for N (sums of integers below 2^52 in float64)."""
+    M, N = states.shape
+    B = X.shape[1]
+    wide = max(1, N.bit_length())
+    fields = 52 // wide
+    cell = (np.arange(M)[:, None] * k + states).ravel()
+    size = np.bincount(cell, minlength=M * k).reshape(M, k)
+    on = np.empty((M * k, B))
+    for lo in range(0, B, fields):
+        shift = wide * np.arange(min(fields, B - lo))
+        packed = (X[:, lo:lo + fields].astype(np.int64) << shift).sum(axis=1).astype(float)
+        total = np.bincount(cell, weights=np.tile(packed, M), minlength=M * k).astype(np.int64)
+        on[:, lo:lo + len(shift)] = (total[:, None] >> shift) & ((1 << wide) - 1)
+    return size, on.reshape(M, k, B)
+
+
+def _to_lanes(cost: np.ndarray, order: np.ndarray, add: np.ndarray | None = None, sign: float = 1.0) -> np.ndarray:
+    """(N, S, M) ``sign * (cost + add)`` of ``cost`` (M, N, S) and ``add`` (M, S) or none, the rows in
+    ``order``; a block of 64 models at a time (a transpose that stays in the cache)."""
+    M, N, S = cost.shape
+    out = np.empty((N, S, M))
+    for lo in range(0, M, 64):
+        part = np.take(cost[lo:lo + 64], order, axis=1).transpose(1, 2, 0)
+        if add is not None:
+            np.add(part, add[lo:lo + 64].T, out=out[:, :, lo:lo + 64])
+        else:
+            out[:, :, lo:lo + 64] = part
+    if sign < 0:
+        np.negative(out, out=out)
+    return out
+
+
+def _bernoulli_fit(X: np.ndarray, states: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """((M, k, B) log(theta) - log(1 - theta), (M, k) the sum of log(1 - theta)) of each state's bits'
+    frequencies theta (+1/+2) under M decodings ``states`` (M, N). Each (count, size) pair's
+    logarithms are looked up in a table of every pair when that table is the smaller."""
+    N = states.shape[1]
+    size, on_bits = _bit_counts(X, states, k)
+    if (N + 1) ** 2 <= on_bits.size:
+        odds_tab, off_tab = _bit_tables(N)
+        at = on_bits.astype(np.intp) * (N + 1) + size[..., None]
+        odds, off = odds_tab[at], off_tab[at]
+    else:
+        theta = (on_bits + 1.0) / (size[..., None] + 2.0)
+        off = np.log1p(-theta)
+        odds = np.log(theta) - off
+    return odds, off.sum(axis=-1)
 
 
 def bernoulli_costs(X: np.ndarray, states: np.ndarray, k: int) -> np.ndarray:
     """(..., N, k) -log P(x | state) of each segment's Booleans under each state's independent bits
     (their frequencies among the state's segments, +1/+2); ``states`` (N,) or (M, N)."""
-    Xf = X.astype(float)
-    onehot = np.eye(k)[states].swapaxes(-1, -2)  # (..., k, N)
-    theta = (onehot @ Xf + 1.0) / (onehot.sum(axis=-1)[..., None] + 2.0)  # (..., k, B)
-    on, off = np.log(theta), np.log1p(-theta)
-    return -(Xf @ (on - off).swapaxes(-1, -2) + off.sum(axis=-1)[..., None, :])
+    odds, off = _bernoulli_fit(X, np.atleast_2d(states), k)
+    out = X.astype(float) @ odds.swapaxes(-1, -2)
+    out += off[:, None, :]
+    np.negative(out, out=out)
+    return out if np.ndim(states) == 2 else out[0]
+
+
+def _bernoulli_scores(X: np.ndarray, states: np.ndarray, k: int, order: np.ndarray) -> np.ndarray:
+    """(N, k, M) -:func:`bernoulli_costs` of M decodings ``states`` (M, N), the rows in ``order``, laid
+    out for :func:`_decode`."""
+    odds, off = _bernoulli_fit(X, states, k)
+    return _to_lanes(X.astype(float) @ odds.swapaxes(-1, -2), order, off)
 
 
 def log_likelihood(X: np.ndarray, states: np.ndarray, sequences: np.ndarray, allowed: np.ndarray) -> np.ndarray:
     """(M,) the joint log-likelihood (nats) of the Booleans ``X`` (N, B) and M decodings ``states``
     (M, N) under each decoding's own fitted model (emissions and transitions)."""
+    cost = np.take_along_axis(bernoulli_costs(X, states, allowed.shape[0]), states[:, :, None], axis=2)[:, :, 0]
+    return _transitions_ll(states, sequences, allowed) - cost.sum(axis=1)
+
+
+def _transitions_ll(states: np.ndarray, sequences: np.ndarray, allowed: np.ndarray) -> np.ndarray:
+    """(M,) the log-probability (nats) of the transitions of M decodings ``states`` (M, N), each under
+    its own fitted transitions."""
     k = allowed.shape[0]
     rows = np.arange(len(states))[:, None]
-    cost = np.take_along_axis(bernoulli_costs(X, states, k), states[:, :, None], axis=2)[:, :, 0]
     same = sequences[1:] == sequences[:-1]
     lt = log_transitions(pair_counts(states, sequences, k), allowed)
-    return lt[rows, states[:, :-1][:, same], states[:, 1:][:, same]].sum(axis=1) - cost.sum(axis=1)
+    return lt[rows, states[:, :-1][:, same], states[:, 1:][:, same]].sum(axis=1)
 
 
 def hard_em(X: np.ndarray, states: np.ndarray, sequences: np.ndarray, allowed: np.ndarray,
             max_iter: int = 50) -> np.ndarray:
     """(M, N) the hard-EM decodings from M starts ``states`` (M, N): refit, decode, until each start's
     decoding stops changing (at most ``max_iter`` rounds)."""
+    return _hard_em(X, states, np.asarray(sequences), allowed, max_iter)[0]
+
+
+def _hard_em(X: np.ndarray, states: np.ndarray, sequences: np.ndarray, allowed: np.ndarray,
+             max_iter: int = 50) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`hard_em` and (M,) each decoding's :func:`log_likelihood`, the emission costs of a start
+    that stops changing taken from its last round."""
     k = allowed.shape[0]
     states = states.copy()
+    cost = np.empty(states.shape)  # each decoding's -log P of its segments' Booleans
     going = np.arange(len(states))
+    tl = timelines(sequences)
+    at = np.empty_like(tl.order)
+    at[tl.order] = np.arange(len(at))  # where each row is in the step-by-step order
     for _ in range(max_iter):
         s = states[going]
-        new = viterbi(bernoulli_costs(X, s, k), log_transitions(pair_counts(s, sequences, k), allowed), sequences)
+        scores = _bernoulli_scores(X, s, k, tl.order)
+        new = _decode(scores, log_transitions(pair_counts(s, sequences, k), allowed), tl)
         states[going] = new
-        going = going[~(new == s).all(axis=1)]
+        done = np.flatnonzero((new == s).all(axis=1))
+        cost[going[done]] = np.negative(scores[at[None, :], s[done], done[:, None]])
+        going = np.delete(going, done)
         if not len(going):
             break
-    return states
+    if len(going):
+        cost[going] = np.take_along_axis(bernoulli_costs(X, states[going], k), states[going][:, :, None], axis=2)[:, :, 0]
+    # log_likelihood's terms value for value, summed as it sums them: the costs a C-ordered (M, N)
+    # array, the transitions over all M decodings at once
+    return states, _transitions_ll(states, sequences, allowed) - cost.sum(axis=1)
 
 
 def decode_contexts(X: np.ndarray, groups: np.ndarray, sequences: np.ndarray,
@@ -227,10 +373,11 @@ def decode_contexts(X: np.ndarray, groups: np.ndarray, sequences: np.ndarray,
     flat = log_transitions(np.zeros(allowed.shape), allowed)
     best_states, best_ll = groups, -np.inf
     step = max(1, START_BLOCK_VALUES // max(1, len(groups) * len(CONTEXTS)))
+    tl = timelines(sequences)
     for lo in range(0, len(names), step):  # starts are independent: a block at a time bounds memory
-        keep = np.where(action_of[None, None, :] == names[lo:lo + step, groups][:, :, None], 0.0, -np.log(FLOOR))
-        decoded = hard_em(X, viterbi(keep, flat, sequences), sequences, allowed)
-        ll = log_likelihood(X, decoded, sequences, allowed)
+        keep = action_of[None, :, None] == names[lo:lo + step, groups[tl.order]].T[:, None, :]  # (N, C, starts), rows step by step
+        start = _decode(np.negative(np.where(keep, 0.0, -np.log(FLOOR))), flat, tl)  # keep each group's action
+        decoded, ll = _hard_em(X, start, sequences, allowed)
         i = int(np.argmax(ll))
         if ll[i] > best_ll:  # ties: the earlier start, as one argmax over all starts
             best_states, best_ll = decoded[i], float(ll[i])
