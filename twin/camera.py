@@ -29,13 +29,14 @@ Window = tuple[int, int, int, int]
 _SCRATCH = threading.local()
 
 
-def _scratch(shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
-    """Two float64 work arrays of ``shape``, kept per thread: two fresh full-image arrays a frame cost
-    more in page faults than the arithmetic done in them."""
-    bufs = getattr(_SCRATCH, "bufs", None)
-    if bufs is None or bufs[0].shape != tuple(shape):
-        bufs = _SCRATCH.bufs = (np.empty(shape), np.empty(shape))
-    return bufs
+def _scratch(shape: tuple[int, ...], k: int = 2) -> tuple[np.ndarray, ...]:
+    """``k`` float64 work arrays of ``shape``, views into one buffer kept per thread (grown, never
+    shrunk): fresh image-sized arrays cost more in page faults than the arithmetic done in them."""
+    n = int(np.prod(shape))
+    buf = getattr(_SCRATCH, "buf", None)
+    if buf is None or buf.size < k * n:
+        buf = _SCRATCH.buf = np.empty(k * n)
+    return tuple(buf[i * n:(i + 1) * n].reshape(shape) for i in range(k))
 
 
 @dataclass(frozen=True)
@@ -126,9 +127,15 @@ def view_matrix(board_from_camera: np.ndarray) -> np.ndarray:
 
 def depth_from_buffer(d: np.ndarray, near: float = NEAR_M, far: float = FAR_M) -> np.ndarray:
     """OpenGL depth buffer values in [0, 1] -> metric depth along the optical axis (m); 1 -> 0 (nothing)."""
-    d = np.asarray(d, dtype=np.float64)
-    z = far * near / (far - (far - near) * d)
-    return np.where(d >= 1.0, 0.0, z).astype(np.float32)
+    d = np.asarray(d)
+    (z,) = _scratch(d.shape, 1)  # in place: the float64 operations of the formula, in its order
+    np.copyto(z, d)
+    z *= far - near
+    np.subtract(far, z, out=z)
+    np.divide(far * near, z, out=z)
+    out = z.astype(np.float32)
+    np.copyto(out, 0.0, where=d >= 1.0)
+    return out
 
 
 def render_buffers(client: int, K: CameraIntrinsics, board_from_camera: np.ndarray, *,
