@@ -1,6 +1,8 @@
 """`ringseg demo` end to end on the embedded default (Test C in the twin), and its report in Chromium.
 
-The demo runs once for the module (about a minute); the checks share its output.
+The demo runs once for the module; the checks share its output. Its perception check takes a frame
+every 20 s instead of the default 4 s: every output and table is there, from three frames instead of
+fourteen.
 """
 
 from __future__ import annotations
