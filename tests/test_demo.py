@@ -1,6 +1,8 @@
 """`ringseg demo` end to end on the embedded default (Test C in the twin), and its report in Chromium.
 
-The demo runs once for the module (about a minute); the checks share its output.
+The demo runs once for the module; the checks share its output. Its perception check takes a frame
+every 20 s instead of the default 4 s: every output and table is there, from three frames instead of
+fourteen.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ pytestmark = pytest.mark.slow
 @pytest.fixture(scope="module")
 def demo_dir(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("demo") / "out"
-    assert main(["demo", "--out", str(out), "--seed", "1"]) == 0
+    assert main(["demo", "--out", str(out), "--seed", "1", "--perception-every", "20"]) == 0
     return out
 
 
