@@ -85,3 +85,50 @@ def test_peaks_found_a_block_of_rows_at_a_time_are_those_of_one_block(trace, mon
     for (_, i1, s1), (_, i2, s2) in zip(blocks, whole):
         np.testing.assert_array_equal(i1, i2)
         np.testing.assert_array_equal(s1, s2)
+
+
+def test_long_track_with_fluents_equals_the_whole_array_one(trace, monkeypatch):
+    """Each arm's track filtered by its own fluents and given its own f2, on either path."""
+    from ringseg.fluents.kinematic import KinematicFluents
+
+    params = IdentifyParams.for_inputs(kind="recordings", frames="kinematic", mode="unsupervised")
+    params = replace(params, segmentation=replace(params.segmentation, tracks="apart"))
+    whole = pipeline.segment_trace(trace, KinematicFluents(trace), params)
+    _long(monkeypatch)
+    long = pipeline.segment_trace(trace, KinematicFluents(trace), params)
+    assert [t.track for t in long] == [t.track for t in whole] == ["PSM1", "PSM2"]
+    for w, lo in zip(whole, long):
+        assert lo.bounds == w.bounds and lo.fluents == w.fluents and any(w.fluents)
+        assert lo.segmentation.removed_by_fluents.tolist() == w.segmentation.removed_by_fluents.tolist()
+        for name in FEATURES:
+            np.testing.assert_array_equal(getattr(lo.features, name), getattr(w.features, name), err_msg=name)
+
+
+def test_a_long_signature_is_low_passed_in_its_own_array(trace, monkeypatch):
+    params = IdentifyParams.for_inputs(kind="recordings", frames="none", mode="unsupervised").segmentation
+    sig = arm_signature(trace.signature(allow_missing=True), 0)
+    raw = sig.values.copy()
+    short = segment_signature(sig, None, params, overwrite=True)
+    np.testing.assert_array_equal(sig.values, raw)  # a short trace: the values are left as they are
+    _long(monkeypatch)
+    kept = segment_signature(sig, None, params)
+    np.testing.assert_array_equal(sig.values, raw)
+    over = segment_signature(sig, None, params, overwrite=True)
+    assert over.filtered is sig.values  # no second (n, 16) array
+    np.testing.assert_array_equal(over.filtered, kept.filtered)
+    np.testing.assert_array_equal(kept.filtered, short.filtered)
+    np.testing.assert_array_equal(over.active, kept.active)
+    np.testing.assert_array_equal(over.changepoints, kept.changepoints)
+
+
+@pytest.mark.parametrize("slot", [None, 0, 1])
+def test_a_long_tracks_rows_are_those_of_its_signature(trace, slot):
+    from ringseg.identify.longtrack import track_rows, track_signature
+
+    whole = track_signature(trace, slot).values
+    for lo, hi in ((0, 1), (0, 500), (1234, 4321), (len(whole) - 7, len(whole))):
+        np.testing.assert_array_equal(track_rows(trace, slot, lo, hi), whole[lo:hi])
+    if slot is not None:  # the other arm held at the trace's first row, whatever the rows asked
+        other = slice(8 * (1 - slot), 8 * (2 - slot))
+        np.testing.assert_array_equal(track_rows(trace, slot, 4000, 4010)[:, other],
+                                      np.broadcast_to(whole[0, other], (10, 8)))

@@ -26,6 +26,12 @@ from ringseg.identify.classify import (
 )
 from ringseg.identify.distance import Distances
 from ringseg.identify.features import SegmentFeatures, segment_features
+from ringseg.identify.longtrack import (
+    features_in_blocks,
+    partly_finite,
+    track_rows,
+    track_signature,
+)
 from ringseg.identify.params import IdentifyParams
 from ringseg.identify.precut import authors_features
 from ringseg.identify.segmentation import (
@@ -132,8 +138,8 @@ def segment_trace(trace: Trace, fluents_at: FluentSource | None, params: Identif
         speeds = tool_speeds(sig.time, sig.values, sp.cutoff_hz, sp.filter_order)
     slots = track_slots(sig, sp.tracks, sp.track_speed_mps, sp.track_fraction, sp.cutoff_hz, speeds=speeds)
     shared = _time.perf_counter() - t0  # the signature and the track test: counted once, in the first track
-    if slots != [None] and len(sig.time) > HELD_SAMPLES:  # each per-arm track of a long trace makes its
-        sig = None  # own signature: one (n, 16) copy held beside a track's signals, not two
+    if len(sig.time) > HELD_SAMPLES:  # each track of a long trace makes its own signature and low-passes it
+        sig = None  # in place: one (n, 16) array holds the track's signature, then its low-pass
     out = [_segment_track(trace, sig, fluents_at, params, name, slot, speeds) for slot in slots]
     out[0].seconds += shared
     return out
@@ -141,14 +147,16 @@ def segment_trace(trace: Trace, fluents_at: FluentSource | None, params: Identif
 
 def _segment_track(trace: Trace, sig, fluents_at: FluentSource | None, params: IdentifyParams,
                    name: str | None, slot: int | None, speeds: np.ndarray | None = None) -> TraceSegments:
-    """One track's segmentation and features; ``sig`` None: the trace's signature, made here (and
-    then the track's own: a per-arm track holds the other arm still in it)."""
+    """One track's segmentation and features; ``sig`` None: the track's own signature
+    (:func:`ringseg.identify.longtrack.track_signature`), made here and, in a track longer than
+    :data:`HELD_SAMPLES`, low-passed in place (its features read its raw rows again from the trace)."""
     own = sig is None
     if own:
-        sig = trace.signature(allow_missing=True)
+        sig = track_signature(trace, slot)
     arm = None if slot is None else sig.arms[slot]
     if arm is not None:
-        sig = arm_signature(sig, slot, copy=not own)
+        if not own:
+            sig = arm_signature(sig, slot)
         if speeds is not None:  # the other arm is held still
             speeds = np.where(np.arange(2) == slot, speeds, 0.0)
         if fluents_at is not None:
@@ -172,16 +180,25 @@ def _segment_track(trace: Trace, sig, fluents_at: FluentSource | None, params: I
                 spent[0] += _time.perf_counter() - t1
 
         timed.prefetch = prefetch  # type: ignore[attr-defined]
-    seg = segment_signature(sig, timed if fluents_at is not None else None, params.segmentation, speeds)
+    long = len(sig.time) > HELD_SAMPLES
+    if long:  # what its features read of the raw values, before the low-pass is written over them
+        scale, partial = column_scales(sig.values), partly_finite(sig.values)
+    seg = segment_signature(sig, timed if fluents_at is not None else None, params.segmentation, speeds,
+                            overwrite=own and long)
     bounds = seg.bounds()
     fluents = seg.fluents
     if isinstance(fluents_at, ArmFluents):  # a track's f2: its arm's fluents and the rings on pegs
         fluents = [fluents_at.features_atoms(a) for a, _ in bounds]
     cuts = None
-    if len(seg.time) > HELD_SAMPLES:  # the features read neither d2 nor speeds
+    if long:  # the features read neither d2 nor speeds
         cuts = changepoint_features(seg, params.segmentation)
-        seg = replace(seg, d2=None, speeds=None)
-        feats = _features_in_blocks(seg, bounds, fluents, params, sig, slot)
+        seg, speeds = replace(seg, d2=None, speeds=None), None
+        values = sig.values
+
+        def rows(lo: int, hi: int) -> np.ndarray:  # own: its values hold the low-pass
+            return track_rows(trace, slot, lo, hi) if own else values[lo:hi]
+
+        feats = features_in_blocks(seg, bounds, fluents, params, rows, sig.arms, slot, scale, partial, FEATURE_BLOCK)
     else:
         feats = segment_features(seg.time, seg.filtered, bounds, fluents, seg.active, params.features,
                                  raw=sig.values, arms=sig.arms, lead=slot)
@@ -194,34 +211,6 @@ def _segment_track(trace: Trace, sig, fluents_at: FluentSource | None, params: I
     total = _time.perf_counter() - t0
     return TraceSegments(name or trace.source.path, seg, bounds, fluents, feats, sig.arms,
                          total - spent[0], truth, spent[0], arm, cuts)
-
-
-def _features_in_blocks(seg: Segmentation, bounds: list[tuple[float, float]], fluents: list,
-                        params: IdentifyParams, sig, slot: int | None) -> SegmentFeatures:
-    """:func:`segment_features` of a long track, over runs of segments spanning at most
-    :data:`FEATURE_BLOCK` samples each (views of the track's arrays), with the trace's range and
-    scales: each segment's features are computed by the same operations on the same samples.
-    One call over the whole track when a position column is finite only in part (its extent test
-    is made over the whole column)."""
-    time, raw = seg.time, sig.values
-    pos = [raw[:, j] for j in (0, 1, 2, 8, 9, 10)]
-    if any(np.isfinite(c).any() and not np.isfinite(c).all() for c in pos):
-        return segment_features(time, seg.filtered, bounds, fluents, seg.active, params.features,
-                                raw=raw, arms=sig.arms, lead=slot)
-    b = np.asarray(bounds, dtype=float).reshape(-1, 2)
-    s0 = np.searchsorted(time, b[:, 0], side="left")
-    s1 = np.searchsorted(time, b[:, 1], side="right")
-    trace_range = seg.filtered.max(axis=0) - seg.filtered.min(axis=0)
-    scale = column_scales(raw)
-    parts, k0 = [], 0
-    while k0 < len(b):
-        k1 = max(int(np.searchsorted(s1, s0[k0] + FEATURE_BLOCK, side="right")), k0 + 1)
-        lo, hi = int(s0[k0]), int(s1[k1 - 1])
-        parts.append(segment_features(time[lo:hi], seg.filtered[lo:hi], bounds[k0:k1], fluents[k0:k1], seg.active,
-                                      params.features, raw=raw[lo:hi], arms=sig.arms, lead=slot,
-                                      trace_range=trace_range, raw_scale=scale))
-        k0 = k1
-    return SegmentFeatures.concatenate(parts)
 
 
 def overlap_labels(bounds: Sequence[tuple[float, float]], truth: Sequence[tuple] | None) -> list[str | None]:

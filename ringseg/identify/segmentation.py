@@ -43,6 +43,7 @@ from ringseg.identify.peaks import (
 from ringseg.identify.signal import (
     LONG_SAMPLES,
     active_features,
+    column_scales,
     normalised,
     preprocess,
     second_derivative,
@@ -270,19 +271,20 @@ def filter_by_fluents(times: np.ndarray, fluents_at: FluentSource | None,
 
 
 def segment_signature(signature: Signature, fluents_at: FluentSource | None = None,
-                      params: SegmentationParams | None = None, speeds: np.ndarray | None = None) -> Segmentation:
+                      params: SegmentationParams | None = None, speeds: np.ndarray | None = None,
+                      overwrite: bool = False) -> Segmentation:
     """Run Algorithm 1 on a 16-feature signature; ``fluents_at=None`` is kinematics only.
     ``speeds``: (n, 2) tool speeds in m/s (:func:`ringseg.identify.signal.tool_speeds`) for the speed gate, when the caller has
-    them already; computed here otherwise."""
+    them already; computed here otherwise. ``overwrite``: the signature's values are not read after
+    this call, so a trace longer than :data:`ringseg.identify.signal.LONG_SAMPLES` is low-passed in
+    them (``signature.values`` is then ``filtered``), the raw values read first."""
     params = params or SegmentationParams()
     params.check()
     time = np.asarray(signature.time, dtype=float)
-    filtered = preprocess(time, signature.values, params)
-    active = active_features(filtered, signature.values, params)
-    if not params.speed_gate:
-        speeds = None
-    elif speeds is None:
-        speeds = tool_speeds(time, signature.values, params.cutoff_hz, params.filter_order)
+    raw = _raw_reads(time, signature.values, params, speeds) if overwrite else None  # before the low-pass is written
+    filtered = preprocess(time, signature.values, params, overwrite)
+    speeds, jaw_scales, values_normalised, scales = raw or _raw_reads(time, signature.values, params, speeds)
+    active = active_features(filtered, signature.values, params, scales)
     if len(time) > LONG_SAMPLES:
         d2, placed = _long_peaks(time, filtered, active, speeds, params)
     else:
@@ -292,15 +294,14 @@ def segment_signature(signature: Signature, fluents_at: FluentSource | None = No
     cand = time[idx]
     if params.anchors == "jaw-only":
         jaws = range(7, filtered.shape[1], 8)  # the low-passed jaws back in rad (preprocess divides by max |jaw|)
-        per_jaw = [jaw_events(time, [filtered[:, j] * np.abs(signature.values[:, j]).max()], params.min_spacing_s)
-                   for j in jaws]
+        per_jaw = [jaw_events(time, [filtered[:, j] * m], params.min_spacing_s) for j, m in zip(jaws, jaw_scales)]
         events = np.sort(np.concatenate(per_jaw)) if per_jaw else np.zeros(0)
         if len(events):  # the jaws' events cut the trace: each is placed at its jaw's column
             cand, strength = events, np.ones(len(events))
             placed = [(j, np.searchsorted(time, e), np.ones(len(e))) for j, e in zip(jaws, per_jaw) if len(e)]
     spaced = space_candidates(cand, float(time[0]), float(time[-1]), params, strength)
     if params.segmenter == "ruptures":
-        spaced = ruptures_changepoints(time, normalised(signature.values), filtered, active, params.min_spacing_s)
+        spaced = ruptures_changepoints(time, values_normalised, filtered, active, params.min_spacing_s)
     prefetch = getattr(fluents_at, "prefetch", None)
     if callable(prefetch):  # a source that makes all its frames in one pass (the twin's replay)
         prefetch([float(time[0]), *map(float, spaced)])
@@ -316,6 +317,25 @@ def segment_signature(signature: Signature, fluents_at: FluentSource | None = No
     return Segmentation(time=time, filtered=filtered, d2=d2, active=active, candidates=cand, spaced=spaced,
                         changepoints=kept, fluents=fl, removed_by_fluents=removed, frames_requested=calls,
                         speeds=speeds, placed=placed)
+
+
+def _raw_reads(time: np.ndarray, values: np.ndarray, params: SegmentationParams,
+               speeds: np.ndarray | None) -> tuple:
+    """What segmentation reads of the (n, 16) signature ``values`` besides their low-pass:
+    ``(speeds, jaw scales, normalised values, column scales)``: the (n, 2) tool speeds (m/s; None
+    with the speed gate off), each jaw's max |value| (rad; with ``anchors="jaw-only"``, else
+    none), the (n, 16) :func:`ringseg.identify.signal.normalised` values (``segmenter="ruptures"``,
+    else None) and, in a trace longer than :data:`ringseg.identify.signal.LONG_SAMPLES`, the (16,)
+    :func:`ringseg.identify.signal.column_scales` (else None)."""
+    if not params.speed_gate:
+        speeds = None
+    elif speeds is None:
+        speeds = tool_speeds(time, values, params.cutoff_hz, params.filter_order)
+    jaws = range(7, values.shape[1], 8) if params.anchors == "jaw-only" else ()
+    jaw_scales = [np.abs(values[:, j]).max() for j in jaws]
+    values_normalised = normalised(values) if params.segmenter == "ruptures" else None
+    scales = column_scales(values) if len(time) > LONG_SAMPLES else None
+    return speeds, jaw_scales, values_normalised, scales
 
 
 def _long_peaks(time: np.ndarray, filtered: np.ndarray, active: np.ndarray, speeds: np.ndarray | None,

@@ -33,12 +33,15 @@ QUAT_BLOCKS: tuple[slice, slice] = (slice(3, 7), slice(11, 15))
 LONG_SAMPLES: int = 1 << 18
 
 
-def preprocess(time: np.ndarray, values: np.ndarray, params: SegmentationParams) -> np.ndarray:
+def preprocess(time: np.ndarray, values: np.ndarray, params: SegmentationParams,
+               overwrite: bool = False) -> np.ndarray:
     """Signs made continuous, divided by max |value|, low-passed: (n, 16) -> (n, 16), unitless.
 
     ``time``: (n,) s, strictly increasing. NaN columns (a quantity the recording lacks) become 0 and
     so never yield a changepoint. Use :func:`active_features` for the idle test (it needs the values
-    before division).
+    before division). ``overwrite``: in a trace longer than :data:`LONG_SAMPLES`, each column's
+    low-pass is written over the column itself and ``values`` (a float64 array the caller does not
+    read again) is returned; ignored in a shorter trace.
     """
     params.check()
     values = np.asarray(values, dtype=float)
@@ -55,7 +58,7 @@ def preprocess(time: np.ndarray, values: np.ndarray, params: SegmentationParams)
         raise ParameterError("signature", f"the trace has {n} samples; segmentation needs more than "
                              f"{max(padlen, params.savgol_window)}")
     if n > LONG_SAMPLES:
-        return _preprocess_columns(values, sos)
+        return _preprocess_columns(values, sos, values if overwrite else None)
     values = values.copy()
     for block in QUAT_BLOCKS:
         if values.shape[1] >= block.stop and np.isfinite(values[:, block]).all():
@@ -67,16 +70,19 @@ def preprocess(time: np.ndarray, values: np.ndarray, params: SegmentationParams)
     return sosfiltfilt(sos, values, axis=0)
 
 
-def _preprocess_columns(values: np.ndarray, sos: np.ndarray) -> np.ndarray:
-    """:func:`preprocess`'s steps one column (one quaternion block) at a time: (n, k) -> (n, k)."""
-    out = np.empty(values.shape)
-    whole: dict[int, np.ndarray] = {}  # column -> its canonical quaternion component
-    for block in QUAT_BLOCKS:
-        if values.shape[1] >= block.stop and np.isfinite(values[:, block]).all():
-            q = canonical_quaternions(values[:, block])
-            whole.update({j: q[:, i] for i, j in enumerate(range(block.start, block.stop))})
+def _preprocess_columns(values: np.ndarray, sos: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """:func:`preprocess`'s steps one column (one quaternion block) at a time: (n, k) -> (n, k),
+    written into ``out`` ((n, k) float64; None: a new array; ``values`` itself: in place, each column
+    read before it is written, a quaternion block's four before its first)."""
+    out = np.empty(values.shape) if out is None else out
+    block: dict[int, np.ndarray] = {}  # column -> its canonical quaternion component, one block held
     for j in range(values.shape[1]):
-        c = np.array(whole.pop(j) if j in whole else values[:, j], dtype=float)
+        for b in QUAT_BLOCKS:
+            if j == b.start and values.shape[1] >= b.stop and np.isfinite(values[:, b]).all():
+                q = canonical_quaternions(values[:, b])
+                block = {col: q[:, i] for i, col in enumerate(range(b.start, b.stop))}
+                del q
+        c = np.array(block.pop(j) if j in block else values[:, j], dtype=float)
         if not np.isfinite(c).all():
             c[:] = 0.0
         scale = np.abs(c).max()
@@ -95,14 +101,17 @@ def normalised(values: np.ndarray) -> np.ndarray:
     return v / scale
 
 
-def active_features(filtered: np.ndarray, values: np.ndarray, params: SegmentationParams) -> np.ndarray:
+def active_features(filtered: np.ndarray, values: np.ndarray, params: SegmentationParams,
+                    scales: np.ndarray | None = None) -> np.ndarray:
     """(16,) Booleans: the feature's low-passed range in its own units reaches its idle threshold.
 
     ``filtered`` is the output of :func:`preprocess` for ``values``; the range is scaled back by
-    the max |value| the normalisation divided by.
+    the max |value| the normalisation divided by. ``scales``: in a trace longer than
+    :data:`LONG_SAMPLES`, (16,) :func:`column_scales` of ``values`` taken already (``values`` is
+    then not read: it may hold the low-pass, :func:`preprocess`'s ``overwrite``); None: from ``values``.
     """
-    if len(values) > LONG_SAMPLES:
-        scale = column_scales(values)
+    if len(filtered) > LONG_SAMPLES:
+        scale = column_scales(values) if scales is None else scales
         rng = np.array([filtered[:, j].max() - filtered[:, j].min() for j in range(filtered.shape[1])])
         return rng * scale >= params.min_ranges(filtered.shape[1])
     v = np.where(np.isfinite(values), values, 0.0)
