@@ -132,3 +132,14 @@ def test_a_long_tracks_rows_are_those_of_its_signature(trace, slot):
         other = slice(8 * (1 - slot), 8 * (2 - slot))
         np.testing.assert_array_equal(track_rows(trace, slot, 4000, 4010)[:, other],
                                       np.broadcast_to(whole[0, other], (10, 8)))
+
+
+@pytest.mark.parametrize("steps", ["equal", "jittered"])
+def test_the_velocity_at_some_samples_is_np_gradients(steps):
+    rng = np.random.default_rng(5)
+    time = np.arange(3000) / 64 if steps == "equal" else np.cumsum(rng.uniform(0.009, 0.011, 3000))
+    assert signal.equal_steps(time) == (steps == "equal")
+    f = np.cumsum(rng.normal(size=3000))
+    samples = np.r_[1, rng.integers(1, 2999, 200), 2998]
+    np.testing.assert_array_equal(signal.gradient_at(f, time, samples, signal.equal_steps(time)),
+                                  np.gradient(f, time)[samples])

@@ -74,15 +74,15 @@ def placement_velocity(time: np.ndarray, filtered: np.ndarray, params: Segmentat
 
 
 def feature_peaks(d2: np.ndarray, params: SegmentationParams, active: np.ndarray | None = None,
-                  velocity: np.ndarray | Callable[[int], np.ndarray] | None = None, peak_max: np.ndarray | None = None,
+                  velocity: np.ndarray | Callable[[int, np.ndarray], np.ndarray] | None = None, peak_max: np.ndarray | None = None,
                   search: np.ndarray | None = None) -> list[FeaturePeaks]:
     """Per feature with peaks: ``(column, sample indices where its peaks are placed, their strengths)``.
 
     ``placement="peak"``: at the peak's maximum; ``"motion"``: a peak where the feature speeds up
     (d2 and ``velocity`` have one sign) at its left crossing of ``onset_height`` of its prominence
     (``peak_widths``), where the motion starts; one where it slows down at its right crossing,
-    where the motion stops (``velocity``: (n, k), or a function of a column giving its (n,) velocity,
-    made when needed). ``peak_max``: (k,) each feature's max |d2| that ``alpha`` and the
+    where the motion stops (``velocity``: (n, k), or a function ``velocity(column, samples)`` giving
+    that column's velocity at the (m,) sample indices, made when needed). ``peak_max``: (k,) each feature's max |d2| that ``alpha`` and the
     strengths are relative to; None: the max over ``d2`` (less the masked edges), as offline.
     ``search``: (k,) Booleans, the features whose peaks are looked for (None: every active one);
     strengths still sum over every active feature.
@@ -111,8 +111,8 @@ def feature_peaks(d2: np.ndarray, params: SegmentationParams, active: np.ndarray
         strength = total[idx]
         if params.placement == "motion" and len(idx):
             _, _, left, right = peak_widths(column, idx, rel_height=params.onset_height)
-            v = velocity(j) if callable(velocity) else velocity[:, j]
-            slowing = d2[idx + edge, j] * v[idx + edge] < 0
+            at = idx + edge
+            slowing = d2[at, j] * (velocity(j, at) if callable(velocity) else velocity[at, j]) < 0
             idx = np.where(slowing, np.floor(right), np.ceil(left)).astype(int)
         out.append((int(j), idx + edge, strength))
     return out

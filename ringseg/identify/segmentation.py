@@ -44,6 +44,8 @@ from ringseg.identify.signal import (
     LONG_SAMPLES,
     active_features,
     column_scales,
+    equal_steps,
+    gradient_at,
     normalised,
     preprocess,
     second_derivative,
@@ -342,12 +344,13 @@ def _long_peaks(time: np.ndarray, filtered: np.ndarray, active: np.ndarray, spee
                 params: SegmentationParams) -> tuple[np.ndarray, list]:
     """``(d2, placed peaks)`` of a trace longer than :data:`ringseg.identify.signal.LONG_SAMPLES`:
     the second derivative of the active features only, column by column (0 in the idle features'
-    columns), and a column's velocity only while its peaks are placed; the same peaks and strengths
+    columns), and a column's velocity only at its peaks; the same peaks and strengths
     as :func:`ringseg.identify.peaks.placed_peaks` on the whole arrays."""
     d2 = second_derivative(time, filtered, params, active)
+    uniform = equal_steps(time)
 
-    def velocity(j: int) -> np.ndarray:  # one column's, at a time (1/s)
-        return np.gradient(filtered[:, j], time)
+    def velocity(j: int, samples: np.ndarray) -> np.ndarray:  # column j's at its peaks alone (1/s)
+        return gradient_at(filtered[:, j], time, samples, uniform)
 
     found = feature_peaks(d2, params, active, velocity if params.placement == "motion" else None)
     return d2, gate_by_speed(found, speeds, params.speed_gate)

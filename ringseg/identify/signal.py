@@ -152,6 +152,28 @@ def second_derivative(time: np.ndarray, filtered: np.ndarray, params: Segmentati
     return convolve1d(columns, kernel, axis=-1, mode="nearest").T
 
 
+def gradient_at(values: np.ndarray, time: np.ndarray, samples: np.ndarray, uniform: bool) -> np.ndarray:
+    """``np.gradient(values, time)`` ((n,) values along (n,) s) at the interior ``samples`` ((m,)
+    indices, 0 < k < n - 1) alone: its second-order central difference by the same float64
+    operations, so the same numbers, without (n,) temporaries. ``uniform``: :func:`equal_steps` of
+    ``time`` (np.gradient then takes its equal-step form)."""
+    k = np.asarray(samples, dtype=np.intp)
+    f = np.asarray(values, dtype=float)
+    if uniform:
+        return (f[k + 1] - f[k - 1]) / (2. * (time[1] - time[0]))
+    dx1, dx2 = time[k] - time[k - 1], time[k + 1] - time[k]
+    a = -(dx2) / (dx1 * (dx1 + dx2))
+    b = (dx2 - dx1) / (dx1 * dx2)
+    c = dx1 / (dx2 * (dx1 + dx2))
+    return a * f[k - 1] + b * f[k] + c * f[k + 1]
+
+
+def equal_steps(time: np.ndarray) -> bool:
+    """Whether the steps of ``time`` ((n,) s, n >= 2) are all equal."""
+    dt = np.diff(time)
+    return bool((dt == dt[0]).all())
+
+
 @lru_cache(maxsize=32)
 def lowpass_sos(order: int, cutoff_hz: float, fs: float) -> np.ndarray:
     """Butterworth low-pass in second-order sections: order, cut-off and sampling rate in Hz."""
