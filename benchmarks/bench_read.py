@@ -13,7 +13,7 @@ reset after start-up through ``/proc/self/clear_refs``) of writing it (beyond th
 before the reset), of reading it, and of reading it then identifying it (unsupervised, kinematics
 only: ``identify --mode unsupervised --frames none``), beside the size of the trace's arrays.
 Targets: reading, and reading then identifying, within 2x the arrays (10 h: CSV read 1.18x, bag read
-1.48x; read + identify: 1 h 2.49x CSV, 2.44x bag, 2,881 segments; 10 h 2.31x CSV and bag, 28,801
+1.48x; read + identify: 1 h 2.27x CSV and bag, 2,881 segments; 10 h 1.80x CSV and bag, 28,801
 segments; docs/io.md has where the peak is). ``--steps`` picks some of write, read, identify (write
 is always run first: it makes the file).
 """
