@@ -40,13 +40,14 @@ from ringseg.identify.segmentation import (
     changepoint_features,
     segment_signature,
 )
-from ringseg.identify.signal import column_scales, tool_speeds
+from ringseg.identify.signal import LONG_SAMPLES, column_scales, tool_speeds
 from ringseg.identify.tracks import ArmFluents, arm_signature, track_slots
 
 #: The longest track (samples) whose signal arrays (low-passed signature, its second derivative:
-#: 2 x 128 bytes a sample) are held after its features: 2^18, 44 minutes at 100 Hz, 32 MiB an array.
-#: A longer track keeps only what ``result.json`` and evaluation read (``TraceSegments.cuts``).
-HELD_SAMPLES: int = 1 << 18
+#: 2 x 128 bytes a sample) are held after its features: the length above which the signal is
+#: prepared column by column (2^18, 44 minutes at 100 Hz, 32 MiB an array). A longer track keeps
+#: only what ``result.json`` and evaluation read (``TraceSegments.cuts``).
+HELD_SAMPLES: int = LONG_SAMPLES
 
 #: A long track's segment features are computed over runs of its segments of at most this many
 #: samples (2^16, 11 minutes at 100 Hz), so their temporaries are bounded by the run, not the track.
