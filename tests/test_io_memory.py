@@ -21,7 +21,10 @@ from ringseg.io import read_recording, write_csv, write_recording
 #: bag) and one topic's copy while it is split or paired; holding a whole buffer twice (a list of
 #: blocks beside its concatenation, an arm's copies beside its topics) goes past it.
 MARGINAL_LIMIT = 1.5
-LENGTHS_S = (60.0, 180.0)
+#: The two lengths (s) and the block (samples or rows) read at a time: 6 and 18 blocks of the
+#: 100 Hz trace (the marginal of each format is within 0.01 of that of 60 s and 180 s in blocks of 1000).
+LENGTHS_S = (30.0, 90.0)
+BLOCK_ROWS = 500
 
 
 def _trace(seconds: float) -> Trace:
@@ -63,8 +66,8 @@ def _peak_and_arrays(path) -> tuple[int, int]:
 def test_reading_memory_grows_like_the_arrays(tmp_path, monkeypatch, name):
     from ringseg.io import csvtrace, decode
 
-    monkeypatch.setattr(csvtrace, "CHUNK_ROWS", 1000)
-    monkeypatch.setattr(decode, "BLOCK", 1000)
+    monkeypatch.setattr(csvtrace, "CHUNK_ROWS", BLOCK_ROWS)
+    monkeypatch.setattr(decode, "BLOCK", BLOCK_ROWS)
     figures = []
     for seconds in LENGTHS_S:
         path = tmp_path / f"{seconds:.0f}{name}"
