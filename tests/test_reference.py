@@ -28,15 +28,23 @@ def _bags(folder):
     return [str(folder / r["path"]) for r in recs]
 
 
+@pytest.fixture(scope="module")
+def by_first(test_c, tmp_path_factory):
+    """identify's result.json of the dataset's other executions with its first as ``--reference``."""
+    first, *others = _bags(test_c)
+    out = tmp_path_factory.mktemp("by-first") / "result.json"
+    assert main(["identify", *others, "--reference", first, "--out", str(out), *FRAMES]) == 0
+    return out
+
+
 def _segments(res):
     return [(s["recording"], s["start"], s["end"], s["action"], s["distance"]) for s in res["segments"]]
 
 
-def test_reference_recording_reproduces_the_dataset_classification(test_c, tmp_path):
-    first, *others = _bags(test_c)
-    whole, ref = tmp_path / "whole.json", tmp_path / "ref.json"
+def test_reference_recording_reproduces_the_dataset_classification(test_c, by_first, tmp_path):
+    first, ref = _bags(test_c)[0], by_first
+    whole = tmp_path / "whole.json"
     assert main(["identify", str(test_c), "--out", str(whole), *FRAMES]) == 0
-    assert main(["identify", *others, "--reference", first, "--out", str(ref), *FRAMES]) == 0
     a, b = json.loads(whole.read_text()), json.loads(ref.read_text())
     assert _segments(a) == _segments(b) and len(b["segments"]) > 40   # labels and distances agree
     assert a["seeds"] == b["seeds"] and b["reference"] == [first]
@@ -53,10 +61,9 @@ def test_evaluate_with_a_reference_gives_the_figures_of_evaluate(test_c, tmp_pat
         assert a[key] == b[key], key
 
 
-def test_reference_from_a_dataset_folder_and_from_a_result(test_c, tmp_path):
+def test_reference_from_a_dataset_folder_and_from_a_result(test_c, by_first, tmp_path):
     first, *others = _bags(test_c)
-    by_rec, by_ds, by_res = (tmp_path / f"{n}.json" for n in ("rec", "ds", "res"))
-    assert main(["identify", *others, "--reference", first, "--out", str(by_rec), *FRAMES]) == 0
+    by_rec, by_ds, by_res = by_first, tmp_path / "ds.json", tmp_path / "res.json"
     assert main(["identify", *others, "--reference", str(test_c), "--out", str(by_ds), *FRAMES]) == 0
     assert main(["identify", *others, "--reference", str(by_rec), "--out", str(by_res), *FRAMES]) == 0
     want = _segments(json.loads(by_rec.read_text()))
