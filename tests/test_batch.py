@@ -9,6 +9,7 @@ this module, serves the tests that pass --scheduler; two tests start a local clu
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import itertools
 import json
@@ -113,15 +114,26 @@ def test_ship_needs_a_scheduler(dataset, tmp_path, capsys):
 
 def test_a_local_cluster_of_its_own_gives_the_same_bytes_and_says_nothing(dataset, serial, tmp_path, monkeypatch,
                                                                            capfd):
-    started = []
+    started, pids = [], []
     own = batch.cluster.local_cluster
-    monkeypatch.setattr(batch.cluster, "local_cluster", lambda n: started.append(n) or own(n))
+
+    @contextlib.contextmanager
+    def spied(n: int):
+        started.append(n)
+        with own(n) as client:
+            pids.extend(client.run(os.getpid).values())  # the worker processes
+            yield client
+
+    monkeypatch.setattr(batch.cluster, "local_cluster", spied)
     out = tmp_path / "result.json"
     capfd.readouterr()
     assert main(["identify", str(dataset), "--frames", "truth", "--out", str(out), "--workers", "2"]) == 0
-    assert started == [2]
+    assert started == [2] and len(pids) == 2
     assert out.read_bytes() == serial["identify"].read_bytes()
-    time.sleep(1.0)  # a closing worker's last words, if any, reach the shared stderr
+    deadline = time.monotonic() + 30  # a closing worker's last words, if any, reach the shared stderr
+    while time.monotonic() < deadline and any(_alive(p) for p in pids):
+        time.sleep(0.05)
+    assert not [p for p in pids if _alive(p)], "workers left behind"
     assert capfd.readouterr().err == ""  # the workers' and the scheduler's logs included
 
 
@@ -186,7 +198,7 @@ def test_ctrl_c_stops_the_cluster_and_its_processes(dataset, tmp_path):
             pids |= {k.pid for k in kids}
             if len(pids) >= 2 and any(_replays(k) for k in kids):
                 break
-            time.sleep(0.3)
+            time.sleep(0.1)
         assert proc.poll() is None and len(pids) >= 2, "the cluster did not start in time"
         pids |= {k.pid for k in psutil.Process(proc.pid).children(recursive=True)}
         os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C: the terminal signals the whole foreground group
@@ -200,5 +212,5 @@ def test_ctrl_c_stops_the_cluster_and_its_processes(dataset, tmp_path):
     assert not out.exists()
     deadline = time.monotonic() + 30
     while time.monotonic() < deadline and any(_alive(p) for p in pids):
-        time.sleep(0.2)
+        time.sleep(0.05)
     assert not [p for p in pids if _alive(p)], "processes left behind"
