@@ -25,6 +25,7 @@ import sys, time
 from ringseg.online.grow import write_growing
 from twin.example import example_trace
 trace, _ = example_trace(seconds=float(sys.argv[2]), seed=1, frames_hz=0.0)
+sys.stdin.readline()  # ready: the stream starts when told
 first = []
 
 
@@ -67,11 +68,13 @@ def test_watch_follows_a_recording_written_by_another_process(reference, tmp_pat
     rate, seconds = 4.0, 12.0
     src = tmp_path / ("grow.mcap" if kind == "mcap" else "grow")
     out = tmp_path / "segments.jsonl"
+    writer = subprocess.Popen([sys.executable, "-c", WRITER, str(src), str(seconds), str(rate)], cwd=ROOT, env=ENV,
+                              stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)  # makes its trace meanwhile
     watcher = _watch(str(src), "--follow", "--reference", str(reference), "--out", str(out), "--idle", "20")
     said = watcher.stderr.readline()  # ready: the reference fitted, waiting for the source to appear
     assert f"following {src}" in said and f"written {LAG_S:.2f} s of stream after its end" in said
-    writer = subprocess.Popen([sys.executable, "-c", WRITER, str(src), str(seconds), str(rate)], cwd=ROOT, env=ENV,
-                              stdout=subprocess.PIPE, text=True)
+    writer.stdin.write("\n")  # the writer starts its stream once the watcher waits for it
+    writer.stdin.close()
     wall0 = float(writer.stdout.readline())
     seen: list[tuple[float, int]] = []  # (monotonic time, lines in the output)
     while watcher.poll() is None and time.monotonic() < wall0 + 60:
@@ -120,13 +123,8 @@ def _truncated(reference: Path, tmp_path: Path, keep: float) -> Path:
 def test_watch_stops_when_the_source_is_idle_and_on_ctrl_c(reference, tmp_path):
     part = _truncated(reference, tmp_path, 0.7)
     out = tmp_path / "idle.jsonl"
-    w = _watch(str(part), "--reference", str(reference), "--out", str(out), "--idle", "0.5")  # unfinished: followed
-    _, err = w.communicate(timeout=60)
-    assert w.returncode == 0, err
-    assert "nothing new for 0.5 s; stream closed" in err
-    rows = _rows(out)
-    assert rows and rows[-1]["end"] < 12.0 * 0.75
-    # without --idle it waits for more; Ctrl-C closes the stream and keeps every line whole
+    idle = _watch(str(part), "--reference", str(reference), "--out", str(out), "--idle", "0.5")  # unfinished: followed
+    # without --idle it waits for more; Ctrl-C closes the stream and keeps every line whole (both run at once)
     out2 = tmp_path / "int.jsonl"
     w = _watch(str(part), "--reference", str(reference), "--out", str(out2))
     t0, lines, since = time.monotonic(), -1, time.monotonic()
@@ -139,6 +137,11 @@ def test_watch_stops_when_the_source_is_idle_and_on_ctrl_c(reference, tmp_path):
     w.send_signal(signal.SIGINT)
     _, err = w.communicate(timeout=30)
     assert w.returncode == 130 and "interrupted at" in err and "Traceback" not in err
+    _, err = idle.communicate(timeout=60)
+    assert idle.returncode == 0, err
+    assert "nothing new for 0.5 s; stream closed" in err
+    rows = _rows(out)
+    assert rows and rows[-1]["end"] < 12.0 * 0.75
     assert [r["end"] for r in _rows(out2)] == [r["end"] for r in rows]
 
 
