@@ -41,7 +41,10 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The parser of every subcommand, or with ``only``, of that one's options alone (the others
+    listed with their help, as ``ringseg --help`` shows them): a run imports what its subcommand's
+    options need (``identify``'s defaults import the identification's modules) and nothing more."""
     parser = _Parser(
         prog="ringseg",
         description="Unsupervised identification of surgical robot actions in dVRK ring-transfer recordings, "
@@ -50,8 +53,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--debug", action="store_true", help="show tracebacks")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name, (module, help_) in COMMANDS.items():
-        mod = importlib.import_module(f"ringseg.cli.{module}")
         p = sub.add_parser(name, help=help_, description=help_)
+        if only is not None and name != only:
+            continue
+        mod = importlib.import_module(f"ringseg.cli.{module}")
         p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="show tracebacks")
         mod.add_arguments(p)
         p.set_defaults(_run=mod.run, _parser=p)
@@ -62,7 +67,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit status (0 ok, 2 bad input, 1 internal error)."""
     try:
         terminate_as_interrupt()
-        args, extra = build_parser().parse_known_args(argv)
+        argv = sys.argv[1:] if argv is None else list(argv)
+        args, extra = build_parser(_command(argv)).parse_known_args(argv)
         if extra:  # named by the subcommand they were given to
             args._parser.error(f"unrecognized arguments: {' '.join(extra)}")
         status = int(args._run(args) or 0)
@@ -80,6 +86,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise
         print(f"error: {exc.filename or 'stdout'}: {exc.strerror or exc}", file=sys.stderr)
         return 2
+
+
+def _command(argv: Sequence[str]) -> str:
+    """The subcommand ``argv`` names: its first argument that is not an option ('' if none; the
+    only options before a subcommand, ``--debug`` and ``--help``, take no value)."""
+    return next((a for a in argv if not a.startswith("-")), "")
 
 
 def flush_stdout() -> None:
