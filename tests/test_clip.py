@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import time
 
 import cv2
 import numpy as np
@@ -152,7 +153,10 @@ def test_layered_fixed_views_equal_whole_renders(made):
 def test_the_gallery_plays_offline_in_chromium(made):
     need_chromium()
     d, segs = made
-    assert _run(d, "--gallery", str(d / "gallery"), "--view", "psm1") == 0
+    segs = [segs[0], segs[3]]  # two arms, two actions: a third of the fixture's frames to render
+    (d / "gallery.json").write_text(json.dumps({"segments": segs}))
+    assert main(["clip", str(d / "run.bag"), "--result", str(d / "gallery.json"), "--gallery", str(d / "gallery"),
+                 "--view", "psm1"]) == 0
     videos = sorted(p.name for p in (d / "gallery").glob("*.webm"))
     assert len(videos) == len(segs) and (d / "gallery" / "index.html").exists()
     assert not [p for p in d.iterdir() if p.name.startswith(".gallery")]
@@ -161,13 +165,14 @@ def test_the_gallery_plays_offline_in_chromium(made):
     with browser.chromium(900, 700) as drv:
         drv.get((d / "gallery" / "index.html").as_uri())
         state = []
-        for _ in range(100):
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:  # until every video has its metadata
             state = drv.execute_script(
                 "return [...document.querySelectorAll('video')].map(v => [v.getAttribute('src'), v.readyState, "
                 "v.duration, v.error && v.error.code, v.closest('section').dataset.action])")
-            if all(s[1] >= 1 for s in state):
+            if state and all(s[1] >= 1 for s in state):
                 break
-            drv.implicitly_wait(0.05)
+            time.sleep(0.05)
         requests = browser.requests_made(drv, (d / "gallery" / "index.html").as_uri())
     assert [u for u in requests if not u.startswith(("file:", "data:"))] == []  # data: the player's own icons
     by_src = {s[0]: s for s in state}
