@@ -36,21 +36,21 @@ def test_live_labels_change_in_the_page_during_playback(tmp_path):
     from twin.example import example_trace
 
     ref, _ = example_trace(seconds=20.0, seed=0, frames_hz=0.0)
-    src, _ = example_trace(seconds=15.0, seed=1, frames_hz=0.0)
+    src, _ = example_trace(seconds=10.0, seed=1, frames_hz=0.0)  # 5 s at --rate 2: labels replaced 2.2, 2.9 and 3.5 s in
     ref_p, src_p = write_recording(ref, tmp_path / "ref.mcap"), write_recording(src, tmp_path / "src.mcap")
     out = tmp_path / "segments.jsonl"
     proc = subprocess.Popen([sys.executable, "-m", "ringseg", "watch", str(src_p), "--reference", str(ref_p),
                              "--rate", "2", "--live", "--out", str(out)], cwd=ROOT,
                             env=dict(os.environ, PYTHONPATH=str(ROOT)), stderr=subprocess.PIPE, text=True)
     try:
-        line = proc.stderr.readline()
-        m = re.match(r"live: (http://127\.0\.0\.1:\d+/static/) .*meshcat-server pid (\d+)", line)
-        assert m, line
-        url, server = m.group(1), int(m.group(2))
         seen: list[dict] = []
         from selenium.common.exceptions import JavascriptException
 
-        with browser.chromium() as driver:
+        with browser.chromium() as driver:  # started while the watcher fits its reference
+            line = proc.stderr.readline()
+            m = re.match(r"live: (http://127\.0\.0\.1:\d+/static/) .*meshcat-server pid (\d+)", line)
+            assert m, line
+            url, server = m.group(1), int(m.group(2))
             driver.get(url)
             while proc.poll() is None:
                 try:
