@@ -140,7 +140,7 @@ def test_a_local_cluster_of_its_own_gives_the_same_bytes_and_says_nothing(datase
 def _stamp(item: int, folder: str) -> int:
     """A task that records which process ran it, when (start, end) and its malloc trim setting."""
     t0 = time.time()
-    time.sleep(0.4)
+    time.sleep(0.2)
     (Path(folder) / f"{item}.json").write_text(json.dumps([os.getpid(), t0, time.time(),
                                                             os.environ.get("MALLOC_TRIM_THRESHOLD_")]))
     return item * item
