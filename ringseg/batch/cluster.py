@@ -15,6 +15,7 @@ time (worker saturation 1), the gathered results released as they arrive.
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
 import logging
 import os
@@ -113,6 +114,9 @@ def _in_process(fn: Callable[[Any], Any], items: Sequence[Any], names: Sequence[
     return Batch(results, failures, {"local": peak_memory_mb()}, 0)
 
 
+#: How long a worker busy with a task has to stop once its batch is interrupted (s; killed after 80 % of it).
+STOP_TIMEOUT_S = 0.5
+
 #: Dask settings of :func:`local_cluster` (see there).
 _CLUSTER_CONFIG = {"distributed.scheduler.worker-saturation": 1.0,
                    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
@@ -124,8 +128,10 @@ _CLUSTER_CONFIG = {"distributed.scheduler.worker-saturation": 1.0,
 def local_cluster(n: int) -> Iterator[Any]:
     """A new local Dask cluster of ``n`` single-threaded worker processes listening on 127.0.0.1
     only (its HTTP server on a free port), each sent one task at a time (worker saturation 1), and
-    a client of it; both closed on the way out, Ctrl-C included, with every process they started,
-    and silent but for a crash (a worker's lost heartbeat while the cluster closes is no error).
+    a client of it; both closed on the way out, Ctrl-C included, with every process they started
+    (after Ctrl-C or an error, a worker still running a task is killed after 0.4 s rather than the
+    4 s Dask gives it), and silent but for a crash (a worker's lost heartbeat while the cluster
+    closes is no error).
     Yields the client (its ``scheduler.address`` is the cluster's ``--scheduler``).
 
     The workers run a task as this process would: without Dask's ``MALLOC_TRIM_THRESHOLD_``, which
@@ -141,7 +147,19 @@ def local_cluster(n: int) -> Iterator[Any]:
             LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
                          dashboard_address="127.0.0.1:0", silence_logs=logging.CRITICAL) as cluster, \
             Client(cluster, set_as_default=False) as client:
-        yield client
+        try:
+            yield client
+        except BaseException:  # Ctrl-C or an error: the tasks still running are not waited for
+            with contextlib.suppress(Exception):  # else Dask's own close below stops them, only slower
+                cluster.sync(_stop_workers, list(cluster.workers.values()))
+            raise
+
+
+async def _stop_workers(nannies: Sequence[Any], timeout_s: float = STOP_TIMEOUT_S) -> None:
+    """Close the worker processes of ``nannies`` (Dask nannies) at once: each asked to stop, and
+    killed after ``0.8 * timeout_s`` if its task keeps it busy (Dask's own close waits 4 s for it)."""
+    await asyncio.gather(*(n.close(timeout=timeout_s, reason="interrupted") for n in nannies),
+                         return_exceptions=True)
 
 
 @contextlib.contextmanager
