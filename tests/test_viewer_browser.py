@@ -196,6 +196,15 @@ def test_play_button_advances_time_at_the_chosen_speed(page):
     d = page["driver"]
     d.execute_script("window.ringseg.seek(2.0)")
     Select(d.find_element("id", "speed")).select_by_value("4")
+    # every animation frame's time is recorded with the page's time after it, so the advance can be
+    # checked frame by frame: the clock moves speed x the interval since the previous frame, capped at
+    # 0.25 s (a stalled tab does not jump ahead), whatever the frame rate of a software renderer
+    d.execute_script("window.__frames = []; const raf = window.requestAnimationFrame.bind(window);"
+                     "window.requestAnimationFrame = (cb) => raf((now) => { cb(now);"
+                     " window.__frames.push([now, window.ringseg.state().t]); });")
+    deadline = time.monotonic() + 30
+    while not d.execute_script("return window.__frames.length") and time.monotonic() < deadline:
+        time.sleep(0.02)
     # the buttons are clicked from the page's own script and timed with its clock (a WebDriver click
     # can take seconds to return while the page keeps animating)
     p0 = d.execute_script("const p = performance.now(); document.getElementById('play').click(); return p")
@@ -204,9 +213,15 @@ def test_play_button_advances_time_at_the_chosen_speed(page):
     s = _state(d)
     assert s["playing"] is False
     elapsed = (p1 - p0) / 1000
-    # 4x: more than twice real time (1x could not), never more than 4x (the first frame after Play only
-    # starts the clock; software-rendered frames are slow)
-    assert 2 * elapsed < s["t"] - 2.0 <= 4 * elapsed + 1e-6, (s["t"], elapsed)
+    assert 0 < s["t"] - 2.0 <= 4 * elapsed + 1e-6, (s["t"], elapsed)
+    at = {}  # frame time (ms) -> the page's time (s) once every callback of that frame ran
+    for now, t in d.execute_script("return window.__frames"):
+        at[now] = t
+    frames = sorted(at.items())
+    steps = [(t1 - t0, 4 * min(0.25, (n1 - n0) / 1000)) for (n0, t0), (n1, t1) in zip(frames, frames[1:]) if t1 != t0]
+    assert len(steps) >= 1 and abs(sum(a for a, _ in steps) - (s["t"] - 2.0)) < 1e-9, steps
+    for advance, expected in steps:
+        assert abs(advance - expected) < 1e-9, steps
     Select(d.find_element("id", "speed")).select_by_value("1")
 
 
