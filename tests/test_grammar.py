@@ -19,8 +19,8 @@ from ringseg.identify.grammar import (
     log_likelihood,
     log_transitions,
     namings,
-    viterbi,
 )
+from ringseg.identify.viterbi import viterbi
 
 HAND_OVER = ["move_ring", "grasp", "extract", "move_center", "grasp", "release", "move_peg", "release"]
 NO_HAND_OVER = ["move_ring", "grasp", "extract", "move_peg", "release"]
@@ -202,7 +202,7 @@ def test_the_search_keeps_the_largest_log_likelihood_of_the_hard_em_decodings_bi
 
 
 def test_the_starts_in_blocks_give_the_decoding_of_one_block(monkeypatch):
-    import ringseg.identify.grammar as grammar
+    from ringseg.identify import grammar
 
     truth, sequences = _two_recordings()
     rng = np.random.default_rng(7)

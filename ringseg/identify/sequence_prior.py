@@ -15,7 +15,7 @@ nearest-seed rule's own score, the seed's z-scored distance (:func:`ringseg.iden
 at one nat per standard deviation: the negative log-likelihood of an exponential density whose scale
 is the spread of the distances, the one scale the distances give without more labels. Under a uniform
 prior the decoding is exactly the nearest seed; the prior alone changes a label. Each timeline is
-decoded by :func:`ringseg.identify.grammar.viterbi`; a seed keeps its own action.
+decoded by :func:`ringseg.identify.viterbi.viterbi`; a seed keeps its own action.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from ringseg.identify.grammar import pair_counts, viterbi
+from ringseg.identify.viterbi import pair_counts, viterbi
 
 #: Prototype mode's prior on the sequence of actions: the reference execution's, or none.
 SEQUENCE_PRIORS: tuple[str, ...] = ("viterbi", "off")
