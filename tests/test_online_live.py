@@ -36,7 +36,9 @@ def test_live_labels_change_in_the_page_during_playback(tmp_path):
     from twin.example import example_trace
 
     ref, _ = example_trace(seconds=20.0, seed=0, frames_hz=0.0)
-    src, _ = example_trace(seconds=10.0, seed=1, frames_hz=0.0)  # 5 s at --rate 2: labels replaced 2.2, 2.9 and 3.5 s in
+    # 7.5 s at --rate 2, labels replaced from 2.2 s in: a page that loads slowly on a busy machine still
+    # sees several replacements
+    src, _ = example_trace(seconds=15.0, seed=1, frames_hz=0.0)
     ref_p, src_p = write_recording(ref, tmp_path / "ref.mcap"), write_recording(src, tmp_path / "src.mcap")
     out = tmp_path / "segments.jsonl"
     proc = subprocess.Popen([sys.executable, "-m", "ringseg", "watch", str(src_p), "--reference", str(ref_p),
