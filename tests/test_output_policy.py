@@ -5,6 +5,9 @@ from __future__ import annotations
 import os
 import signal
 import stat
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 
@@ -120,7 +123,7 @@ def test_of_two_runs_into_one_new_folder_the_second_is_refused(tmp_path):
 
 
 def test_sigterm_unwinds_like_ctrl_c():
-    old = signal.getsignal(signal.SIGTERM)
+    old, hook = signal.getsignal(signal.SIGTERM), sys.unraisablehook
     try:
         terminate_as_interrupt()
         with pytest.raises(KeyboardInterrupt) as info:
@@ -131,3 +134,36 @@ def test_sigterm_unwinds_like_ctrl_c():
     finally:
         signal.signal(signal.SIGTERM, old)
         signal.signal(signal.SIGHUP, signal.SIG_DFL)
+        sys.unraisablehook = hook
+
+
+#: A SIGTERM that arrives while a ``__del__`` runs (as in the import system's lock callbacks): its
+#: exception cannot leave the callback; the process must stop all the same.
+IN_A_CALLBACK = """
+import os, signal, sys
+from ringseg.core.interrupts import exit_status, terminate_as_interrupt
+
+class Dying:
+    def __del__(self):
+        os.kill(os.getpid(), signal.SIGTERM)
+        for _ in range(1000):
+            pass
+
+terminate_as_interrupt()
+try:
+    d = Dying()
+    del d
+    for _ in range(10 ** 8):
+        pass
+    print("ran on")
+except KeyboardInterrupt as exc:
+    sys.exit(exit_status(exc))
+"""
+
+
+def test_a_signal_inside_a_callback_still_stops_the_process():
+    root = Path(__file__).resolve().parents[1]
+    run = subprocess.run([sys.executable, "-c", IN_A_CALLBACK], cwd=root, capture_output=True, text=True, check=False,
+                         env=dict(os.environ, PYTHONPATH=str(root)), timeout=60)
+    assert run.returncode == 128 + signal.SIGTERM, (run.stdout, run.stderr)
+    assert "ran on" not in run.stdout and "Exception ignored" not in run.stderr, run.stderr
