@@ -39,7 +39,9 @@ def _unraisable(args) -> None:
     if isinstance(exc, KeyboardInterrupt):
         # sent from a thread a moment later: sent from here, it would be raised inside this hook
         signum = exc.signum if isinstance(exc, Terminated) else signal.SIGINT
-        threading.Timer(RESEND_S, os.kill, (os.getpid(), signum)).start()
+        resend = threading.Timer(RESEND_S, os.kill, (os.getpid(), signum))
+        resend.daemon = True  # a process that ends first needs no resend
+        resend.start()
         return
     _previous_hook(args)
 

@@ -283,9 +283,8 @@ def segment_signature(signature: Signature, fluents_at: FluentSource | None = No
     params = params or SegmentationParams()
     params.check()
     time = np.asarray(signature.time, dtype=float)
-    raw = _raw_reads(time, signature.values, params, speeds) if overwrite else None  # before the low-pass is written
-    filtered = preprocess(time, signature.values, params, overwrite)
-    speeds, jaw_scales, values_normalised, scales = raw or _raw_reads(time, signature.values, params, speeds)
+    speeds, jaw_scales, values_normalised, scales = _raw_reads(time, signature.values, params, speeds)
+    filtered = preprocess(time, signature.values, params, overwrite)  # with overwrite, over the values just read
     active = active_features(filtered, signature.values, params, scales)
     if len(time) > LONG_SAMPLES:
         d2, placed = _long_peaks(time, filtered, active, speeds, params)
