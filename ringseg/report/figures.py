@@ -29,6 +29,12 @@ LINE_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd")
 CHANGEPOINTS = {"true": ("true changepoint", "#000000", "-", 1.6),
                 "found": ("found changepoint", "#d62728", "-", 1.1),
                 "filtered": ("removed by the fluent filter", "#8c8c8c", "--", 1.0)}
+#: Height of every title (axes fraction): the axes' top edge, where matplotlib's automatic placement
+#: puts it when nothing (ticks, labels) is drawn above the axes, as in every figure here. Given, the
+#: placement's measuring of every tick label at each layout pass is skipped.
+TITLE_Y = 1.0
+#: Resolution of the report's figures (dots per inch).
+DPI = 90
 
 
 @dataclass(frozen=True)
@@ -60,9 +66,20 @@ def _plt():
 
 
 def _png(fig) -> str:
-    """The figure as a PNG data URL (the figure is closed)."""
+    """The figure as a PNG data URL, cropped to what it draws plus ``savefig.pad_inches`` (what
+    ``bbox_inches="tight"`` gives; the bounds measured once, at :data:`DPI`, without the extra
+    layout pass of a drawing with rendering off). The figure is closed."""
+    import matplotlib
+
+    dpi = fig.dpi
+    fig.set_dpi(DPI)
+    try:
+        bbox = fig.get_tightbbox(fig.canvas.get_renderer())
+    finally:
+        fig.set_dpi(dpi)
+    pad = matplotlib.rcParams["savefig.pad_inches"]
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90, bbox_inches="tight")
+    fig.savefig(buf, format="png", dpi=DPI, bbox_inches=bbox.padded(pad, pad))
     _plt().close(fig)
     return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
 
@@ -109,7 +126,7 @@ def strip_figure(rows: Sequence[StripRow], t0: float, t1: float, title: str = ""
     for side in ("top", "right", "left"):
         ax.spines[side].set_visible(False)
     if title:
-        ax.set_title(title, fontsize=9, loc="left")
+        ax.set_title(title, fontsize=9, loc="left", y=TITLE_Y)
     _strip_legends(ax, rows)
     return _png(fig)
 
@@ -128,16 +145,24 @@ def _arm_kind_columns(feature_names: Sequence[str]) -> dict[str, dict[str, list[
 
 
 def _changepoints(ax, true: Sequence[float], found: Sequence[float], filtered: Sequence[float]) -> None:
-    """Vertical lines of the three changepoint kinds (styles in :data:`CHANGEPOINTS`)."""
+    """Vertical lines of the three changepoint kinds (styles in :data:`CHANGEPOINTS`), each kind one
+    collection of full-height lines (x in seconds, y over the axes' height, like ``axvline``)."""
+    from matplotlib.collections import LineCollection
+
     for key, times in (("true", true), ("found", found), ("filtered", filtered)):
+        if len(times) == 0:
+            continue
         _, color, ls, lw = CHANGEPOINTS[key]
-        for t in times:
-            ax.axvline(t, color=color, ls=ls, lw=lw, alpha=0.75 if key == "true" else 0.9, zorder=0.5)
+        segments = [((t, 0.0), (t, 1.0)) for t in times]
+        ax.add_collection(LineCollection(segments, colors=color, linestyles=ls, linewidths=lw,
+                                         alpha=0.75 if key == "true" else 0.9, zorder=0.5,
+                                         transform=ax.get_xaxis_transform()), autolim=False)
 
 
 def signature_figure(ex) -> str:
     """PNG data URL of an :class:`~ringseg.report.html.ExecutionFigure`'s signature: a row per arm, a
     panel per kind (position, orientation, jaw), changepoints in every panel, legends outside."""
+    from matplotlib.layout_engine import TightLayoutEngine
     from matplotlib.lines import Line2D
 
     plt = _plt()
@@ -154,7 +179,7 @@ def signature_figure(ex) -> str:
             _changepoints(ax, ex.true_changepoints, ex.found_changepoints, ex.filtered_changepoints)
             ax.set_xlim(ex.time[0], ex.time[-1])
             ax.tick_params(labelsize=7)
-            ax.set_title(f"{arm} {kind}", fontsize=8, loc="left")
+            ax.set_title(f"{arm} {kind}", fontsize=8, loc="left", y=TITLE_Y)
             if c == 0:
                 ax.set_ylabel("normalised", fontsize=7)
             if r == len(groups) - 1:
@@ -162,7 +187,7 @@ def signature_figure(ex) -> str:
                 ax.legend(fontsize=7, ncol=4, frameon=False, loc="upper center", bbox_to_anchor=(0.5, -0.32))
     handles = [Line2D([], [], color=color, ls=ls, lw=lw + 0.4, label=text) for text, color, ls, lw in CHANGEPOINTS.values()]
     fig.legend(handles=handles, ncol=3, fontsize=8, frameon=False, loc="lower center", bbox_to_anchor=(0.5, 1.0))
-    fig.tight_layout()
+    TightLayoutEngine().execute(fig)  # fig.tight_layout() without leaving an engine that savefig lays out again
     return _png(fig)
 
 
@@ -179,7 +204,7 @@ def confusion_figure(true_ids: Sequence[str], pred_ids: Sequence[str], counts: n
                 color="white" if v > counts.max() / 2 else "black", fontsize=8)
     ax.set_xlabel("identified")
     ax.set_ylabel("true")
-    ax.set_title(title, fontsize=9)
+    ax.set_title(title, fontsize=9, y=TITLE_Y)
     return _png(fig)
 
 

@@ -7,6 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ringseg.report.figures import TITLE_Y
 from ringseg.report.html import ACTION_COLOURS, _plt, _png
 from ringseg.skills.catalogue import label_with_unit
 from ringseg.skills.measure import Skills
@@ -47,7 +48,7 @@ def strip_figure(key: str, executions: Sequence[Skills], reference: Sequence[Ski
                    zorder=4, edgecolor="black", linewidth=0.4)
     ax.set_xticks([0] if leave_one_out else [0, 1], ["executions"] if leave_one_out else ["reference", "executions"])
     ax.set_xlim(-0.6, 0.6 if leave_one_out else 1.6)
-    ax.set_title(label_with_unit(key), fontsize=8)
+    ax.set_title(label_with_unit(key), fontsize=8, y=TITLE_Y)
     ax.tick_params(labelsize=7)
     return _png(fig)
 
@@ -69,7 +70,7 @@ def action_figure(metric: str, title: str, executions: Sequence[Skills], referen
             ax.scatter([j + dx], [v], s=16, color=execution_colour(i), zorder=4, edgecolor="black", linewidth=0.3)
     ax.set_xticks(range(len(actions)), list(actions), rotation=45, ha="right", fontsize=7)
     ax.set_xlim(-0.7, len(actions) - 0.3)
-    ax.set_title(title + ("" if leave_one_out else " (boxes: reference)"), fontsize=8)
+    ax.set_title(title + ("" if leave_one_out else " (boxes: reference)"), fontsize=8, y=TITLE_Y)
     ax.tick_params(labelsize=7)
     return _png(fig)
 
