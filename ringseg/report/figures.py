@@ -84,13 +84,26 @@ def _png(fig) -> str:
     return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
 
 
+def _tight_layout(fig) -> None:
+    """``fig.tight_layout()`` with one measuring of the axes instead of two: the target rectangle is
+    the whole figure, where matplotlib's second pass (fitting into a given rectangle) re-measures
+    every axes to find the same subplot parameters; and no layout engine is left on the figure for
+    ``savefig`` to lay out again."""
+    from matplotlib.layout_engine import TightLayoutEngine
+
+    TightLayoutEngine(rect=None).execute(fig)
+
+
 def _strip_row(ax, y: float, row: StripRow) -> None:
-    """Draw one row's spans at height ``y`` (hatched where misclassified)."""
+    """Draw one row's spans at height ``y`` (hatched where misclassified), one bar per span in one call."""
+    if not row.spans:
+        return
     wrong = list(row.misclassified) or [False] * len(row.spans)
-    for (s, e, lab), bad in zip(row.spans, wrong):
-        color = group_color(lab) if row.kind == "groups" else ACTION_COLORS.get(lab, OTHER_COLOR)
-        ax.barh(y, e - s, left=s, height=0.8, color=color, edgecolor="black" if bad else "white",
-                linewidth=1.2 if bad else 0.4, hatch="///" if bad else None)
+    starts, ends, labels = (list(c) for c in zip(*row.spans))
+    colors = [group_color(lab) if row.kind == "groups" else ACTION_COLORS.get(lab, OTHER_COLOR) for lab in labels]
+    ax.barh(y, np.subtract(ends, starts), left=starts, height=0.8, color=colors,
+            edgecolor=["black" if bad else "white" for bad in wrong],
+            linewidth=[1.2 if bad else 0.4 for bad in wrong], hatch=["///" if bad else None for bad in wrong])
 
 
 def _strip_legends(ax, rows: Sequence[StripRow]):
@@ -162,7 +175,6 @@ def _changepoints(ax, true: Sequence[float], found: Sequence[float], filtered: S
 def signature_figure(ex) -> str:
     """PNG data URL of an :class:`~ringseg.report.html.ExecutionFigure`'s signature: a row per arm, a
     panel per kind (position, orientation, jaw), changepoints in every panel, legends outside."""
-    from matplotlib.layout_engine import TightLayoutEngine
     from matplotlib.lines import Line2D
 
     plt = _plt()
@@ -187,7 +199,7 @@ def signature_figure(ex) -> str:
                 ax.legend(fontsize=7, ncol=4, frameon=False, loc="upper center", bbox_to_anchor=(0.5, -0.32))
     handles = [Line2D([], [], color=color, ls=ls, lw=lw + 0.4, label=text) for text, color, ls, lw in CHANGEPOINTS.values()]
     fig.legend(handles=handles, ncol=3, fontsize=8, frameon=False, loc="lower center", bbox_to_anchor=(0.5, 1.0))
-    TightLayoutEngine().execute(fig)  # fig.tight_layout() without leaving an engine that savefig lays out again
+    _tight_layout(fig)
     return _png(fig)
 
 

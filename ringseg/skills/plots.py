@@ -3,6 +3,7 @@ the executions' action timelines."""
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 
 import numpy as np
@@ -43,9 +44,11 @@ def strip_figure(key: str, executions: Sequence[Skills], reference: Sequence[Ski
     vals = [(i, e.metrics[key], e) for i, e in enumerate(executions) if key in e.metrics]
     if leave_one_out and len(vals) > 1:
         ax.boxplot([[v for _, v, _ in vals]], positions=[0], **_BOX)
-    for (i, v, e), dx in zip(vals, _jitter(len(vals))):
-        ax.scatter([x_ex + dx], [v], s=28, color=execution_colour(i), marker=_GROUP_MARKERS.get(e.group or "", "D"),
-                   zorder=4, edgecolor="black", linewidth=0.4)
+    points = [(x_ex + dx, v, execution_colour(i), _GROUP_MARKERS.get(e.group or "", "D"))
+              for (i, v, e), dx in zip(vals, _jitter(len(vals)))]
+    for marker, run in itertools.groupby(points, key=lambda p: p[3]):  # one scatter per run of one marker
+        x, y, colours, _ = zip(*run)
+        ax.scatter(x, y, s=28, color=list(colours), marker=marker, zorder=4, edgecolor="black", linewidth=0.4)
     ax.set_xticks([0] if leave_one_out else [0, 1], ["executions"] if leave_one_out else ["reference", "executions"])
     ax.set_xlim(-0.6, 0.6 if leave_one_out else 1.6)
     ax.set_title(label_with_unit(key), fontsize=8, y=TITLE_Y)
@@ -66,8 +69,9 @@ def action_figure(metric: str, title: str, executions: Sequence[Skills], referen
         if len(ref) > 1:
             ax.boxplot([ref], positions=[j], **_BOX)
         vals = [(i, e.metrics[key]) for i, e in enumerate(executions) if key in e.metrics]
-        for (i, v), dx in zip(vals, _jitter(len(vals))):
-            ax.scatter([j + dx], [v], s=16, color=execution_colour(i), zorder=4, edgecolor="black", linewidth=0.3)
+        if vals:
+            ax.scatter(j + _jitter(len(vals)), [v for _, v in vals], s=16, color=[execution_colour(i) for i, _ in vals],
+                       zorder=4, edgecolor="black", linewidth=0.3)
     ax.set_xticks(range(len(actions)), list(actions), rotation=45, ha="right", fontsize=7)
     ax.set_xlim(-0.7, len(actions) - 0.3)
     ax.set_title(title + ("" if leave_one_out else " (boxes: reference)"), fontsize=8, y=TITLE_Y)
