@@ -3,9 +3,9 @@
 Runs the demo once (``run_demo``, seed 1, a perception-check frame every 20 s, no replay pages) into a
 temporary folder and keeps what it hands to the report: the :class:`~ringseg.report.html.ReportInputs`
 and the dataset's measured skills. Then renders ``render_report`` and ``skills_section`` ``--repeat``
-times each and prints the median, the time per figure kind (calls, total and mean seconds of the
-figure functions during the first render of each) and whether every render gave the same bytes (the
-report is deterministic). Prints the load average: timings on a busy machine say little.
+times each and prints the median wall and CPU seconds, the time per figure kind (calls, total and
+mean seconds of the figure functions during the first render of each) and whether every render gave
+the same bytes (the report is deterministic). Prints the load average: timings on a busy machine say little.
 
 Run: ``python benchmarks/bench_report.py [--repeat 3] [--profile N]`` (``--profile N``: the N
 costliest functions of one ``render_report`` + ``skills_section`` under cProfile).
@@ -88,15 +88,16 @@ def timed_figures(seconds: dict[str, list[float]]) -> Iterator[None]:
 def bench(label: str, render: Callable[[], str], repeat: int, seconds: dict[str, list[float]]) -> None:
     """Render ``repeat`` times (the first with the figures timed); print the median and whether the
     bytes were the same every time."""
-    runs, pages = [], []
+    runs, cpu, pages = [], [], []
     for k in range(repeat):
         with timed_figures(seconds) if k == 0 else contextlib.nullcontext():
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             pages.append(render())
             runs.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
     same = all(p == pages[0] for p in pages)
-    print(f"{label}: median {statistics.median(runs):.2f} s over {repeat} "
-          f"(min {min(runs):.2f}, max {max(runs):.2f}); {len(pages[0]) / 1e6:.2f} MB; same bytes every run: {same}")
+    print(f"{label}: median {statistics.median(runs):.2f} s wall, {statistics.median(cpu):.2f} s CPU over {repeat} "
+          f"(wall min {min(runs):.2f}, max {max(runs):.2f}); {len(pages[0]) / 1e6:.2f} MB; same bytes every run: {same}")
 
 
 def main() -> None:
