@@ -95,15 +95,15 @@ def _tight_layout(fig) -> None:
 
 
 def _strip_row(ax, y: float, row: StripRow) -> None:
-    """Draw one row's spans at height ``y`` (hatched where misclassified), one bar per span in one call."""
-    if not row.spans:
-        return
+    """Draw one row's spans at height ``y`` (hatched where misclassified): a rectangle per span, 0.8
+    high, added without updating the data limits (the strip sets its limits itself)."""
+    from matplotlib.patches import Rectangle
+
     wrong = list(row.misclassified) or [False] * len(row.spans)
-    starts, ends, labels = (list(c) for c in zip(*row.spans))
-    colors = [group_color(lab) if row.kind == "groups" else ACTION_COLORS.get(lab, OTHER_COLOR) for lab in labels]
-    ax.barh(y, np.subtract(ends, starts), left=starts, height=0.8, color=colors,
-            edgecolor=["black" if bad else "white" for bad in wrong],
-            linewidth=[1.2 if bad else 0.4 for bad in wrong], hatch=["///" if bad else None for bad in wrong])
+    for (s, e, lab), bad in zip(row.spans, wrong):
+        color = group_color(lab) if row.kind == "groups" else ACTION_COLORS.get(lab, OTHER_COLOR)
+        ax.add_artist(Rectangle((s, y - 0.4), e - s, 0.8, facecolor=color, edgecolor="black" if bad else "white",
+                                linewidth=1.2 if bad else 0.4, hatch="///" if bad else None))
 
 
 def _strip_legends(ax, rows: Sequence[StripRow]):

@@ -62,12 +62,13 @@ def action_figure(metric: str, title: str, executions: Sequence[Skills], referen
     the x axis: the reference's box (grey, unless ``leave_one_out``) and each execution's value."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(max(4.0, 0.55 * len(actions) + 1.5), 2.8))
-    for j, a in enumerate(actions):
-        key = f"action.{a}.{metric}"
-        group = executions if leave_one_out else reference
-        ref = [r.metrics[key] for r in group if key in r.metrics]
-        if len(ref) > 1:
-            ax.boxplot([ref], positions=[j], **_BOX)
+    group = executions if leave_one_out else reference
+    keys = [f"action.{a}.{metric}" for a in actions]
+    refs = {j: [r.metrics[key] for r in group if key in r.metrics] for j, key in enumerate(keys)}
+    boxes = {j: ref for j, ref in refs.items() if len(ref) > 1}
+    if boxes:  # every box in one call
+        ax.boxplot(list(boxes.values()), positions=list(boxes), **_BOX)
+    for j, key in enumerate(keys):
         vals = [(i, e.metrics[key]) for i, e in enumerate(executions) if key in e.metrics]
         if vals:
             ax.scatter(j + _jitter(len(vals)), [v for _, v in vals], s=16, color=[execution_colour(i) for i, _ in vals],
