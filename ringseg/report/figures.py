@@ -68,7 +68,8 @@ def _plt():
 def _png(fig) -> str:
     """The figure as a PNG data URL, cropped to what it draws plus ``savefig.pad_inches`` (what
     ``bbox_inches="tight"`` gives; the bounds measured once, at :data:`DPI`, without the extra
-    layout pass of a drawing with rendering off). The figure is closed."""
+    layout pass of a drawing with rendering off; for a figure without a layout engine, as every figure
+    here). The figure is closed."""
     import matplotlib
 
     dpi = fig.dpi
