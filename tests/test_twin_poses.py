@@ -8,7 +8,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from ringseg.core.rotations import quat_from_matrix
-from twin.poses import pose_from_pybullet, quat_of_rotation
+from twin.poses import pose_from_pybullet, quat_of_rotation, quat_of_rows
 
 
 def _rotations() -> np.ndarray:
@@ -27,6 +27,9 @@ def test_quaternions_equal_quat_from_matrix_bit_for_bit():
     want = quat_from_matrix(R)
     got = np.array([quat_of_rotation(r) for r in R])
     assert got.shape == want.shape and np.array_equal(got, want)
+    poses = np.zeros((len(R), 4, 4))  # the rows of a pose, as a held ring's is handed over
+    poses[:, :3, :3], poses[:, :3, 3], poses[:, 3, 3] = R, 0.25, 1.0
+    assert np.array_equal(np.array([quat_of_rows(T.tolist()) for T in poses]), want)
 
 
 @pytest.mark.filterwarnings("ignore:invalid value encountered")
@@ -39,6 +42,9 @@ def test_matrices_not_orthonormal_take_the_library_path():
             quat_from_matrix(bad)
         with pytest.raises(type(library.value)):
             quat_of_rotation(bad)
+    T = np.eye(4)
+    T[:3, :3] = R[0]
+    assert np.array_equal(quat_of_rows(T.tolist()), quat_from_matrix(R[0]))
 
 
 def test_pose_from_pybullet_is_its_rotation_beside_the_position():

@@ -23,23 +23,32 @@ _OFF_DIAGONAL, _DIAGONAL = 1e-13, 1e-6
 
 def quat_of_rotation(R: np.ndarray) -> list[float]:
     """(x, y, z, w) of a (3, 3) rotation matrix: ``list(quat_from_matrix(R))`` exactly, faster."""
-    m = np.asarray(R, dtype=float).tolist()
-    (a, b, c), (d, e, f), (g, h, i) = m
-    off = (a * d + b * e + c * f, a * g + b * h + c * i, d * g + e * h + f * i)
-    diag = (a * a + b * b + c * c, d * d + e * e + f * f, g * g + h * h + i * i)
+    return quat_of_rows(np.asarray(R, dtype=float).tolist())
+
+
+def quat_of_rows(m: list[list[float]]) -> list[float]:
+    """:func:`quat_of_rotation` of the rotation held by the first three columns of the first three rows
+    ``m`` (Python floats, e.g. a (4, 4) pose's ``tolist()``)."""
+    (a, b, c, *_), (d, e, f, *_), (g, h, i, *_) = m[:3]
+    o1, o2, o3 = a * d + b * e + c * f, a * g + b * h + c * i, d * g + e * h + f * i
+    n1, n2, n3 = a * a + b * b + c * c, d * d + e * e + f * f, g * g + h * h + i * i
     det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
-    if not (all(abs(x) <= _OFF_DIAGONAL for x in off) and all(abs(x - 1.0) <= _DIAGONAL for x in diag)
+    if not (abs(o1) <= _OFF_DIAGONAL and abs(o2) <= _OFF_DIAGONAL and abs(o3) <= _OFF_DIAGONAL
+            and abs(n1 - 1.0) <= _DIAGONAL and abs(n2 - 1.0) <= _DIAGONAL and abs(n3 - 1.0) <= _DIAGONAL
             and det > 0.5):
-        return [float(v) for v in quat_from_matrix(np.asarray(R, dtype=float))]
+        return [float(v) for v in quat_from_matrix(np.array([row[:3] for row in m[:3]], dtype=float))]
     trace = a + e + i
     choice, best = 0, a
-    for k, v in ((1, e), (2, i), (3, trace)):
-        if v > best:
-            choice, best = k, v
-    q = [0.0, 0.0, 0.0, 0.0]
+    if e > best:
+        choice, best = 1, e
+    if i > best:
+        choice, best = 2, i
+    if trace > best:
+        choice = 3
     if choice == 3:
         q = [h - f, c - g, d - b, 1 + trace]
     else:
+        q = [0.0, 0.0, 0.0, 0.0]
         x = choice
         y = (x + 1) % 3
         z = (y + 1) % 3

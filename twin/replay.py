@@ -121,34 +121,42 @@ def replay(trace: Trace, scene: Scene, *, progress: bool = True, render_at: Sequ
         for a in missing:
             world.set_arm(a, np.zeros(6), None)
         tables = {a: rb.joint_table(world.robots[a], joints[a], jaws[a], dh_only=True) for a in arms}
-        indices = {a: tables[a][0] for a in arms}
-        values = {a: tables[a][1][:, :, None].tolist() for a in arms}  # as resetJointStatesMultiDof takes them
-        n_bad = {a: bad_rows[a].sum(axis=1).tolist() for a in arms}
-        jaw_list = {a: (None if jaws[a] is None else jaws[a].tolist()) for a in arms}
+        # per arm: name, joint indices, the values' rows, joints, jaws and violation counts (Python lists)
+        drive = [(a, tables[a][0], tables[a][1].tolist(), joints[a], None if jaws[a] is None else jaws[a].tolist(),
+                  bad_rows[a].sum(axis=1).tolist()) for a in arms]
         dts = np.diff(np.asarray(t, float), prepend=float(t[0])).tolist()
-        version, rows, snap = -1, [], []  # ring rows are recorded only when something changed
+        t_list = np.asarray(t, float).tolist()
+        # ring rows are recorded only when something changed: per ring, the rows' 7 values one after
+        # another and their statuses; ``rows`` the row of each sample
+        version, rows, n_rows = -1, [], 0
+        flat: dict[str, list[float]] = {c: [] for c in scene.layout}
+        names: dict[str, list[str]] = {c: [] for c in scene.layout}
         for i in progress_bar(range(n), desc="replay", total=n, enabled=None if progress else False):
-            for a in arms:
-                jaw = None if jaw_list[a] is None else jaw_list[a][i]
-                world.set_arm_prepared(a, joints[a][i], jaw, indices[a], values[a][i], n_bad[a][i])
+            for a, idx, values, q, jaw, n_bad in drive:  # values as resetJointStatesMultiDof takes them
+                world.set_arm_prepared(a, q[i], None if jaw is None else jaw[i], idx, [[v] for v in values[i]],
+                                       n_bad[i])
             world.step(dts[i])
             for a in arms if pivots else ():
                 pos, quat = world.jaw_pivot_raw(a)
                 pivot_list[a].append(pos + quat)
             if world.ring_version != version:
                 version = world.ring_version
-                snap.append(world.ring_arrays())
-            rows.append(len(snap) - 1)
-            while pending and (i == n - 1 or pending[0] < t[i + 1]):
+                arrays = world.ring_arrays()
+                for c, values_c in flat.items():
+                    pos, quat, st = arrays[c]
+                    values_c += pos
+                    values_c += quat
+                    names[c].append(st)
+                n_rows += 1
+            rows.append(n_rows - 1)
+            while pending and (i == n - 1 or pending[0] < t_list[i + 1]):
                 at = pending.pop(0)
                 k_seed = None if seed is None else seed + len(frames)  # each frame its own noise, reproducibly
                 frames[at] = _render_between(world, trace, arms, joints, jaws, i, at, noise, k_seed, with_segmentation)
     rows_ = np.asarray(rows, dtype=int)
     for c in scene.layout:
-        table = np.array([list(s[c][0]) + list(s[c][1]) for s in snap])
-        ring_pos[c] = table[rows_]
-        names = [s[c][2] for s in snap]
-        status[c] = [names[r] for r in rows]
+        ring_pos[c] = np.array(flat[c], dtype=float).reshape(-1, 7)[rows_]
+        status[c] = [names[c][r] for r in rows]
     rings = {c: np.hstack([p[:, :3], continuous_quaternions(p[:, 3:])]) for c, p in ring_pos.items()}
     pivot_raw = {a: np.asarray(p, dtype=float).reshape(n, 7) for a, p in pivot_list.items() if pivots}
     pivots = {a: pose_matrix(p[:, :3], p[:, 3:]) for a, p in pivot_raw.items()}

@@ -17,7 +17,7 @@ import pybullet as pb
 
 from ringseg.core.model import JAW_CLOSED_RAD
 from ringseg.io.scene import Scene
-from twin.poses import pose_from_pybullet, quat_of_rotation
+from twin.poses import pose_from_pybullet, quat_of_rows
 
 PHYSICS_DT = 1.0 / 240.0
 #: A released ring is at rest when slower than these for REST_STEPS physics steps.
@@ -60,10 +60,11 @@ class RingRules:
         pos, orn = pb.getBasePositionAndOrientation(ring.body, physicsClientId=self.client)
         return pose_from_pybullet(pos, orn, self.client)
 
-    def _put(self, ring: Ring, T: np.ndarray) -> None:
+    def _put(self, ring: Ring, m: list[list[float]]) -> None:
+        """Move ``ring`` to the pose whose rows are ``m`` (a (4, 4) pose's ``tolist()``), at rest."""
         self._cache.pop(ring.body, None)
         self.version += 1
-        pb.resetBasePositionAndOrientation(ring.body, T[:3, 3].tolist(), quat_of_rotation(T[:3, :3]),
+        pb.resetBasePositionAndOrientation(ring.body, [m[0][3], m[1][3], m[2][3]], quat_of_rows(m),
                                            physicsClientId=self.client)
         pb.resetBaseVelocity(ring.body, [0, 0, 0], [0, 0, 0], physicsClientId=self.client)
 
@@ -90,19 +91,24 @@ class RingRules:
         """Apply the rules for ``dt`` (s) with the arms' jaw angles now and at the last step (rad; None:
         unknown) and ``pivot(arm)`` the (4, 4) jaw-pivot pose: releases and grasps, held rings moved
         with their jaw, falling rings simulated (PyBullet steps of 1/240 s, only while a ring falls)."""
+        rings = self.rings.values()
         for arm, jaw in jaws.items():
             if jaw is None:
                 continue
             if jaw >= JAW_CLOSED_RAD:
-                for ring in self.rings.values():
+                for ring in rings:
                     if ring.holder == arm:
                         self._release(ring)
-            elif previous[arm] is None or previous[arm] >= JAW_CLOSED_RAD:
-                self._try_grasp(arm, pivot(arm))
-        for ring in self.rings.values():
+            else:
+                was = previous[arm]
+                if was is None or was >= JAW_CLOSED_RAD:
+                    self._try_grasp(arm, pivot(arm))
+        falling = False
+        for ring in rings:  # following a jaw changes no status
             if ring.holder is not None:
                 self._follow(ring, pivot(ring.holder))
-        falling = self.falling()
+            if ring.status == "falling":
+                falling = True
         if falling:
             self._pending += dt
             while self._pending >= PHYSICS_DT and falling:
@@ -151,8 +157,10 @@ class RingRules:
                 n = float(np.linalg.norm(h))
                 if n > clearance:
                     T[:2, 3] = tip[:2] + h * (clearance / n)
-        T[2, 3] = max(T[2, 3], s.tube_radius)
-        self._put(ring, T)
+        m = T.tolist()
+        if s.tube_radius > m[2][3]:  # max(z, tube radius), in Python floats
+            m[2][3] = float(s.tube_radius)
+        self._put(ring, m)
 
     def _check_rest(self) -> None:
         for ring in self.rings.values():
