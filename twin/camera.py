@@ -159,6 +159,16 @@ def render_buffers(client: int, K: CameraIntrinsics, board_from_camera: np.ndarr
     return rgba, depth, ids
 
 
+def rgb_of(rgba: np.ndarray) -> np.ndarray:
+    """(h, w, 3) uint8: a new array of the colour channels of an (h, w, 4) uint8 RGBA image (by
+    OpenCV, which drops the alpha channel many times faster than a strided numpy copy)."""
+    if rgba.size == 0:
+        return np.ascontiguousarray(rgba[:, :, :3])
+    import cv2
+
+    return cv2.cvtColor(np.ascontiguousarray(rgba), cv2.COLOR_RGBA2RGB)
+
+
 def render_arrays(client: int, K: CameraIntrinsics, board_from_camera: np.ndarray,
                   renderer: int = pb.ER_TINY_RENDERER) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Render ``client``'s world: rgb (h, w, 3) uint8, depth (h, w) float32 m (0: nothing), ids (h, w) int32."""
@@ -184,7 +194,7 @@ def render_layer(client: int, K: CameraIntrinsics, board_from_camera: np.ndarray
     rgba, buf, ids = render_buffers(client, K, board_from_camera, renderer=renderer)
     depth_m = depth_from_buffer(buf)
     depth_m[ids < 0] = 0.0
-    return Layer(rgb=np.ascontiguousarray(rgba[:, :, :3]), buffer=buf, depth_m=depth_m, ids=ids)
+    return Layer(rgb=rgb_of(rgba), buffer=buf, depth_m=depth_m, ids=ids)
 
 
 def composite(base: Layer, parts: list[tuple[Window, np.ndarray, np.ndarray, np.ndarray | None]], *,
@@ -199,7 +209,7 @@ def composite(base: Layer, parts: list[tuple[Window, np.ndarray, np.ndarray, np.
     for (u0, v0, u1, v1), rgba, buffer, ids in parts:
         # strictly nearer than what is there (the background's buffer value is the clear value, < 1)
         drawn = buffer < base.buffer[v0:v1, u0:u1]
-        np.copyto(rgb[v0:v1, u0:u1], rgba[:, :, :3], where=drawn[:, :, None])
+        np.copyto(rgb[v0:v1, u0:u1], rgb_of(rgba), where=drawn[:, :, None])
         np.copyto(depth_m[v0:v1, u0:u1], depth_from_buffer(buffer), where=drawn)
         if out_ids is not None:
             np.copyto(out_ids[v0:v1, u0:u1], ids, where=drawn)

@@ -188,7 +188,7 @@ class ClipRenderer:
         arm_boxes = self.culler.update(K, T)
         if not self.fixed:
             rgba, _, _ = camera.render_buffers(self.world.client, K, T, segmentation=False)
-            return np.ascontiguousarray(rgba[:, :, :3])
+            return camera.rgb_of(rgba)
         return self._render_layered(K, T, arm_boxes)
 
     def _render_layered(self, K: CameraIntrinsics, T: np.ndarray, arm_boxes: list[np.ndarray]) -> np.ndarray:

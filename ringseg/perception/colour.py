@@ -28,9 +28,19 @@ DEFAULT_HSV_RANGES: dict[str, list[HSVBox]] = {
 }
 
 
+def _contiguous(rgb: np.ndarray) -> np.ndarray:
+    """``rgb`` as a C-contiguous uint8 array; a strided (h, w, 3) uint8 view (``image[::2, ::2]``) is
+    copied a pixel (3 bytes) at a time, a few times faster than numpy's byte-by-byte strided copy."""
+    a = np.asarray(rgb)
+    if (a.dtype == np.uint8 and a.ndim == 3 and a.shape[2] == 3 and a.strides[2] == 1
+            and not a.flags.c_contiguous and a.size):
+        return np.ascontiguousarray(a.view(np.dtype("V3"))).view(np.uint8)
+    return np.ascontiguousarray(a, dtype=np.uint8)
+
+
 def to_hsv(rgb: np.ndarray) -> np.ndarray:
     """(h, w, 3) or (n, 3) uint8 RGB -> the same shape in OpenCV HSV."""
-    a = np.ascontiguousarray(rgb, dtype=np.uint8)
+    a = _contiguous(rgb)
     if a.ndim == 2:
         return cv2.cvtColor(a[:, None, :], cv2.COLOR_RGB2HSV)[:, 0, :]
     return cv2.cvtColor(a, cv2.COLOR_RGB2HSV)
@@ -52,10 +62,14 @@ def check_ranges(ranges: Mapping[str, list[HSVBox]]) -> None:
 def color_mask(hsv: np.ndarray, boxes: list[HSVBox]) -> np.ndarray:
     """Boolean mask (same leading shape as ``hsv``) of pixels inside any of ``boxes``."""
     img = hsv if hsv.ndim == 3 else hsv[:, None, :]
-    m = np.zeros(img.shape[:2], np.uint8)
+    m = None
     for lo, hi in boxes:
-        m |= cv2.inRange(img, np.array(lo, np.uint8), np.array(hi, np.uint8))
-    m = m.astype(bool)
+        box = cv2.inRange(img, np.array(lo, np.uint8), np.array(hi, np.uint8))
+        if m is None:
+            m = box
+        else:
+            m |= box
+    m = m.astype(bool) if m is not None else np.zeros(img.shape[:2], bool)
     return m if hsv.ndim == 3 else m[:, 0]
 
 

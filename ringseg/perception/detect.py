@@ -227,9 +227,9 @@ def detect(frame: RGBDFrame, *, ring_radius: float, config: PerceptionConfig | N
     hsv = to_hsv(frame.rgb[::s, ::s]) if s > 1 else to_hsv(frame.rgb)
     ok_s = depth[::s, ::s] > 0  # NaN compares False
     colours = (*COLORS, "grey")
-    label = np.zeros(ok_s.shape, np.uint8)  # 1 + index of the colour, 0 for none (first colour wins)
-    for i, colour in enumerate(colours):
-        label[(label == 0) & color_mask(hsv, list(cfg.hsv_ranges[colour]))] = i + 1
+    label = np.zeros(ok_s.shape, np.uint8)  # 1 + index of the colour, 0 for none
+    for i in range(len(colours) - 1, -1, -1):  # the first colour written last: it wins
+        label[color_mask(hsv, list(cfg.hsv_ranges[colours[i]]))] = i + 1
     label[~ok_s] = 0
     rows, cols = _clean_mask(label > 0, max(1, cfg.min_blob_pixels // (s * s)))  # one labelling for all
     which = label[rows, cols]
@@ -246,7 +246,7 @@ def detect(frame: RGBDFrame, *, ring_radius: float, config: PerceptionConfig | N
     clipped = False
     if cfg.detect_base:  # the plate's surface (sparse) for its plane, its outline for its centre
         mb = color_mask(hsv, list(cfg.hsv_ranges["board"])) & ok_s
-        m8 = mb.astype(np.uint8)
+        m8 = mb.view(np.uint8)  # 0 and 1
         edge = m8 & ~cv2.erode(m8, np.ones((3, 3), np.uint8), borderType=cv2.BORDER_CONSTANT, borderValue=0)
         er, ec = np.nonzero(edge)
         if len(er):
