@@ -117,3 +117,11 @@ def test_cloud_in_camera_frame_without_pose(rendered):
     fr = dataclasses.replace(frame, board_from_camera=None)
     pts = camera.frame_to_cloud(fr, stride=16)[:, :3]
     assert np.all(pts[:, 2] > 0) and np.median(pts[:, 2]) == pytest.approx(0.35, abs=0.002)
+
+
+def test_rgb_of_is_the_colour_channels():
+    rgba = np.random.default_rng(3).integers(0, 256, (31, 45, 4), dtype=np.uint8)
+    for image in (rgba, rgba[2:9, 5:40], rgba[:0]):
+        got = camera.rgb_of(image)
+        assert got.shape == image.shape[:2] + (3,) and got.flags.c_contiguous
+        assert np.array_equal(got, image[:, :, :3])

@@ -1,4 +1,5 @@
-"""What the ring and peg fits share: a tangent basis of a normal, evenly strided point subsets."""
+"""What the ring, peg and plane fits share: cross products, a tangent basis of a normal, evenly
+strided point subsets."""
 
 from __future__ import annotations
 
@@ -8,6 +9,14 @@ import numpy as np
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Cross product of two (3,) vectors (np.cross is slow on tiny arrays)."""
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+def cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross products of (K, 3) arrays: ``np.cross(a, b)`` bit for bit (the same products
+    and differences), without its axis handling."""
+    a0, a1, a2 = a[:, 0], a[:, 1], a[:, 2]
+    b0, b1, b2 = b[:, 0], b[:, 1], b[:, 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=1)
 
 
 def tangents(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -133,7 +133,8 @@ def _peg_at(points: np.ndarray, a: np.ndarray, peg_radius: float, search_radius:
     """
     z = points[:, 2]
     xy = points[:, :2]
-    near = np.einsum("nj,nj->n", xy - a, xy - a) < search_radius ** 2
+    da = xy - a
+    near = np.einsum("nj,nj->n", da, da) < search_radius ** 2
     q = points[near]
     if len(q) < min_points:
         return None, f"too few points on the peg ({len(q)} < {min_points})"
@@ -152,7 +153,8 @@ def _peg_at(points: np.ndarray, a: np.ndarray, peg_radius: float, search_radius:
         n_top = int(top.sum())
         a_top = xy[top].mean(axis=0) if n_top >= min_top_points else None
         guess = a_top if a_top is not None else a
-        core = np.einsum("nj,nj->n", xy - guess, xy - guess) < core_r2
+        dg = xy - guess
+        core = np.einsum("nj,nj->n", dg, dg) < core_r2
         side = core & (z < z_tip - 2 * top_band)
         n_side = int(side.sum()) if n_top < 3 * min_top_points else 0  # a full top face places the axis alone
         if n_side >= 8:
@@ -169,7 +171,8 @@ def _peg_at(points: np.ndarray, a: np.ndarray, peg_radius: float, search_radius:
             a, rms = a_top, 0.0
         else:
             return None, "neither a top face nor a side of a cylinder"
-        d2 = np.einsum("nj,nj->n", xy - a, xy - a)
+        da = xy - a
+        d2 = np.einsum("nj,nj->n", da, da)
         core = d2 < core_r2
         zc = z[core & (z <= z_tip + 2 * top_band)]
         if len(zc) == 0:

@@ -7,6 +7,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from ringseg.perception.fitting import cross_rows
+
 
 @dataclass(frozen=True)
 class PlaneFit:
@@ -35,7 +37,7 @@ def fit_plane(points: np.ndarray, threshold: float = 0.002, iterations: int = 48
     sub = pts if len(pts) <= max_score_points else pts[rng.choice(len(pts), max_score_points, replace=False)]
     idx = rng.integers(0, len(sub), size=(iterations, 3))
     a, b, c = sub[idx[:, 0]], sub[idx[:, 1]], sub[idx[:, 2]]
-    n = np.cross(b - a, c - a)
+    n = cross_rows(b - a, c - a)
     norm = np.linalg.norm(n, axis=1)
     ok = norm > 1e-12
     if not np.any(ok):

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ringseg.perception.fitting import subset, tangents
+from ringseg.perception.fitting import cross_rows, subset, tangents
 
 
 @dataclass(frozen=True)
@@ -32,10 +32,10 @@ def circles_through(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> tuple[np.nda
     """Circles through point triples (K, 3) each: centres (K, 3), unit normals (K, 3), radii (K,).
     Collinear triples give non-finite values."""
     u, v = a - c, b - c
-    w = np.cross(u, v)
+    w = cross_rows(u, v)
     w2 = np.einsum("ij,ij->i", w, w)
     with np.errstate(divide="ignore", invalid="ignore"):
-        num = np.cross(np.einsum("ij,ij->i", u, u)[:, None] * v - np.einsum("ij,ij->i", v, v)[:, None] * u, w)
+        num = cross_rows(np.einsum("ij,ij->i", u, u)[:, None] * v - np.einsum("ij,ij->i", v, v)[:, None] * u, w)
         centre = c + num / (2.0 * w2[:, None])
         normal = w / np.sqrt(w2)[:, None]
     return centre, normal, np.linalg.norm(centre - c, axis=1)
@@ -44,7 +44,11 @@ def circles_through(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> tuple[np.nda
 def torus_distance(points: np.ndarray, centre: np.ndarray, normal: np.ndarray, radius: float) -> np.ndarray:
     """Distance of points to circles (centre, unit normal, radius): points (N, 3) with one circle
     ((3,), (3,)) -> (N,); with K circles ((K, 3), (K, 3)) -> (K, N)."""
-    diff = points[None, :, :] - np.atleast_2d(centre)[:, None, :]
+    centres = np.atleast_2d(centre)
+    # points - centre for every circle, one coordinate at a time (numpy's broadcast over rows of 3 is slow)
+    diff = np.empty((len(centres), len(points), 3), np.result_type(points, centres))
+    for j in range(3):
+        np.subtract(points[None, :, j], centres[:, j, None], out=diff[:, :, j])
     h = np.einsum("knj,kj->kn", diff, np.atleast_2d(normal))
     rho = np.sqrt(np.maximum(np.einsum("knj,knj->kn", diff, diff) - h * h, 0.0))
     d = np.sqrt((rho - radius) ** 2 + h * h)
@@ -74,6 +78,7 @@ def refine_circle(points: np.ndarray, centre: np.ndarray, normal: np.ndarray, ra
     if viewpoint is not None:
         rays = points - np.asarray(viewpoint, float)
         rays /= np.sqrt(np.einsum("ij,ij->i", rays, rays))[:, None]
+    damping = 1e-12 * np.eye(m)
     for _ in range(iterations):
         d = points - c
         h = d @ n
@@ -99,10 +104,11 @@ def refine_circle(points: np.ndarray, centre: np.ndarray, normal: np.ndarray, ra
             cos = np.maximum(-b / D, 0.2)
             r = np.where(hit, -b - np.sqrt(np.maximum(disc, 0.0)), r)  # signed like D - rt
             J[:, :5] *= np.where(hit, 1.0 / cos, 1.0)[:, None]
-        w = np.where(np.abs(r) <= huber, 1.0, huber / np.maximum(np.abs(r), 1e-12))
+        abs_r = np.abs(r)
+        w = np.where(abs_r <= huber, 1.0, huber / np.maximum(abs_r, 1e-12))
         Jw = J * w[:, None]
         try:
-            step = np.linalg.solve(Jw.T @ J + 1e-12 * np.eye(m), -(Jw.T @ r))
+            step = np.linalg.solve(Jw.T @ J + damping, -(Jw.T @ r))
         except np.linalg.LinAlgError:
             break
         c = c + step[:3]
