@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ringseg.perception.colour import color_mask, to_hsv
-from ringseg.perception.fitting import cross_rows
+from ringseg.perception.fitting import cross_rows, differences
 from ringseg.perception.ring_fit import torus_distance
 
 
@@ -15,6 +15,17 @@ def test_cross_rows_is_np_cross():
         a, b = rng.normal(0, 0.03, (k, 3)), rng.normal(0, 1.0, (k, 3))
         got = cross_rows(a, b)
         assert got.shape == (k, 3) and np.array_equal(got, np.cross(a, b))
+
+
+def test_differences_are_the_broadcast_subtraction():
+    rng = np.random.default_rng(7)
+    points = rng.normal(0, 0.02, (400, 3))
+    for centres in (rng.normal(0, 0.02, (32, 2)), rng.normal(0, 0.02, (1, 3)), np.zeros((0, 3))):
+        d = centres.shape[1]
+        got = differences(points[:, :d], centres)
+        want = points[None, :, :d] - centres[:, None, :]
+        assert got.shape == want.shape and got.dtype == want.dtype and np.array_equal(got, want)
+    assert differences(points.astype(np.float32), np.zeros((2, 3), np.float32)).dtype == np.float32
 
 
 def test_torus_distance_is_the_broadcast_formula():

@@ -1,5 +1,5 @@
-"""What the ring, peg and plane fits share: cross products, a tangent basis of a normal, evenly
-strided point subsets."""
+"""What the ring, peg and plane fits share: cross products, differences of points and centres, a
+tangent basis of a normal, evenly strided point subsets."""
 
 from __future__ import annotations
 
@@ -17,6 +17,17 @@ def cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     a0, a1, a2 = a[:, 0], a[:, 1], a[:, 2]
     b0, b1, b2 = b[:, 0], b[:, 1], b[:, 2]
     return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=1)
+
+
+def differences(points: np.ndarray, centres: np.ndarray) -> np.ndarray:
+    """(K, N, d) ``points[None] - centres[:, None]`` for (N, d) points and (K, d) centres, the same
+    values computed one coordinate at a time (numpy's broadcast over rows of 2 or 3 runs its inner
+    loop that short, several times slower)."""
+    d = centres.shape[1]
+    out = np.empty((len(centres), len(points), d), np.result_type(points, centres))
+    for j in range(d):
+        np.subtract(points[None, :, j], centres[:, j, None], out=out[:, :, j])
+    return out
 
 
 def tangents(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ringseg.perception.fitting import subset
+from ringseg.perception.fitting import differences, subset
 
 
 @dataclass(frozen=True)
@@ -101,7 +101,7 @@ def fit_peg(points: np.ndarray, peg_radius: float, search_radius: float, *, cand
             return None, f"no points near the pegs' height ({peg_height * 1e3:.0f} mm)"
     cand = pool[rng.choice(len(pool), size=min(candidates, len(pool)), replace=False), :2]
     sub = points[subset(n, max_score_points, rng)]
-    diff = sub[None, :, :2] - cand[:, None, :]
+    diff = differences(sub[:, :2], cand)
     score = (np.einsum("knj,knj->kn", diff, diff) < search_radius ** 2).sum(axis=1) * (n / len(sub))
     why = "no vertical cylinder among the points"
     tried: list[np.ndarray] = []

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ringseg.perception.fitting import cross_rows, subset, tangents
+from ringseg.perception.fitting import cross_rows, differences, subset, tangents
 
 
 @dataclass(frozen=True)
@@ -44,11 +44,7 @@ def circles_through(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> tuple[np.nda
 def torus_distance(points: np.ndarray, centre: np.ndarray, normal: np.ndarray, radius: float) -> np.ndarray:
     """Distance of points to circles (centre, unit normal, radius): points (N, 3) with one circle
     ((3,), (3,)) -> (N,); with K circles ((K, 3), (K, 3)) -> (K, N)."""
-    centres = np.atleast_2d(centre)
-    # points - centre for every circle, one coordinate at a time (numpy's broadcast over rows of 3 is slow)
-    diff = np.empty((len(centres), len(points), 3), np.result_type(points, centres))
-    for j in range(3):
-        np.subtract(points[None, :, j], centres[:, j, None], out=diff[:, :, j])
+    diff = differences(points, np.atleast_2d(centre))
     h = np.einsum("knj,kj->kn", diff, np.atleast_2d(normal))
     rho = np.sqrt(np.maximum(np.einsum("knj,knj->kn", diff, diff) - h * h, 0.0))
     d = np.sqrt((rho - radius) ** 2 + h * h)
