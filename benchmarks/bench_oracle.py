@@ -17,8 +17,15 @@ closing or opening, or its motion), the share within 0.5 s of a true boundary an
 offset (found - true, s) of those within 2 s; and each true transition (previous -> next action),
 the share a changepoint reaches within 0.5 s and the median distance to the nearest one.
 
+``--events`` reads two rules off the jaw events (each jaw's ``anchors="jaw-only"`` events, an event a
+hit within 0.5 s of a true boundary), before any is written into the segmentation: re-grips (a jaw
+opens and closes again with its tool under 5, 10 or 20 mm from where it opened), their count and
+hit share against all events'; and one change of both jaws' joint state (an event dropped when the
+other jaw's next event follows within 1-2.5 s, the later kept), the spaced cuts' count and boundary
+P / R (one-to-one, before the fluent filter) against every event's.
+
 Run: ``python benchmarks/bench_oracle.py /work/shared/data/jigsaws/Knot_Tying [--surgeons BCDE]
-[--frames kinematic] [--set NAME=VALUE] [--errors]``.
+[--frames kinematic] [--set NAME=VALUE] [--errors] [--events]``.
 """
 
 from __future__ import annotations
@@ -37,7 +44,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_segmenters import parse_set, surgeons_subset
 
 from ringseg.evaluation.evaluate import evaluate
-from ringseg.evaluation.metrics import true_boundaries
+from ringseg.evaluation.metrics import boundary_counts, true_boundaries
+from ringseg.fluents.kinematic import KinematicParams, closed_lowpassed
+from ringseg.identify.adaptive import jaw_events
 from ringseg.identify.features import segment_features
 from ringseg.identify.params import IdentifyParams
 from ringseg.identify.pipeline import (
@@ -48,6 +57,7 @@ from ringseg.identify.pipeline import (
     segment_trace,
 )
 from ringseg.identify.segmentation import changepoint_features
+from ringseg.identify.spacing import space_candidates
 from ringseg.io.inputs import Inputs, load_inputs
 from twin.fluent_source import fluent_sources
 
@@ -121,6 +131,60 @@ def boundary_errors(inputs: Inputs, found: list[TraceSegments], params: Identify
         print(f"{k:<24} {len(v):>4} {100 * np.mean(v <= tolerance):>7.1f}% {np.median(v):>7.2f}")
 
 
+def _trace_events(tr, ts: TraceSegments, params: IdentifyParams) -> list[tuple[float, int, bool]]:
+    """(time s, slot, closing) of each jaw's events as ``anchors="jaw-only"`` finds them, by time."""
+    seg = ts.segmentation
+    raw = tr.signature(allow_missing=True).values
+    out = []
+    for slot, j in enumerate(range(7, raw.shape[1], 8)):
+        jaw = seg.filtered[:, j] * np.abs(raw[:, j]).max()  # back in rad, as segmentation scales it
+        if not np.isfinite(jaw).all():
+            continue
+        closed = closed_lowpassed(jaw, KinematicParams())
+        times = jaw_events(seg.time, [jaw], params.segmentation.min_spacing_s)
+        at = np.searchsorted(seg.time, times)
+        out.extend((float(x), slot, bool(closed[i])) for x, i in zip(times, at))
+    return sorted(out)
+
+
+def event_rules(inputs: Inputs, found: list[TraceSegments], params: IdentifyParams, tolerance: float = 0.5) -> None:
+    """Print the module docstring's ``--events`` tables (one track per trace)."""
+    regrip = {mm: [0, 0] for mm in (5, 10, 20)}  # events, hits
+    every = [0, 0]
+    joint = {d: [0, 0, 0] for d in (0.0, 1.0, 1.5, 2.0, 2.5)}  # matched, cuts, true boundaries
+    for tr, ts in zip(inputs.traces, found):
+        seg = ts.segmentation
+        true = sorted(tr.segments or (), key=lambda s: s.start)
+        tb = np.array(true_boundaries([(s.start, s.end, s.action) for s in true], seg.time[0], seg.time[-1]))
+        events = _trace_events(tr, ts, params)
+        hit = [bool(len(tb)) and float(np.min(np.abs(tb - x))) <= tolerance for x, _, _ in events]
+        every = [every[0] + len(events), every[1] + sum(hit)]
+        raw = tr.signature(allow_missing=True).values
+        for mm, acc in regrip.items():
+            flagged = set()
+            for slot in {s for _, s, _ in events}:
+                mine = [(i, x, c) for i, (x, s, c) in enumerate(events) if s == slot]
+                for (i, x1, c1), (k, x2, c2) in pairwise(mine):
+                    p1, p2 = raw[np.searchsorted(seg.time, [x1, x2]), 8 * slot:8 * slot + 3]
+                    if not c1 and c2 and 1000 * np.linalg.norm(p2 - p1) < mm:
+                        flagged |= {i, k}
+            acc[0] += len(flagged)
+            acc[1] += sum(hit[i] for i in flagged)
+        times = np.array([x for x, _, _ in events])
+        slots = np.array([s for _, s, _ in events])
+        for d, acc in joint.items():
+            drop = np.r_[(np.diff(times) < d) & (slots[1:] != slots[:-1]), False] if len(times) else np.zeros(0, bool)
+            kept = times[~drop]
+            cuts = space_candidates(kept, float(seg.time[0]), float(seg.time[-1]), params.segmentation, np.ones(len(kept)))
+            acc[:] = [a + b for a, b in zip(acc, boundary_counts(cuts, tb, tolerance))]
+    print(f"\njaw events: {every[0]}, {100 * every[1] / max(every[0], 1):.1f} % within {tolerance} s of a true boundary")
+    for mm, (n, h) in regrip.items():
+        print(f"  re-grips under {mm:>2} mm: {n:>4} events, {100 * h / max(n, 1):5.1f} % within {tolerance} s")
+    print(f"\n{'joint state within':<20} {'cuts':>5} {'P/R @0.5s':>12}")
+    for d, (m, n_p, n_t) in joint.items():
+        print(f"{d:>6.1f} s{'':<12} {n_p:>5} {100 * m / max(n_p, 1):>5.1f}/{100 * m / max(n_t, 1):<5.1f}")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("path")
@@ -129,6 +193,7 @@ def main() -> int:
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                     help="an identification parameter, e.g. alpha=0.3 (repeatable)")
     ap.add_argument("--errors", action="store_true", help="where the found boundaries are (module docstring)")
+    ap.add_argument("--events", action="store_true", help="rules read off the jaw events (module docstring)")
     args = ap.parse_args()
     inputs = load_inputs([args.path])
     if args.surgeons:
@@ -155,10 +220,13 @@ def main() -> int:
         f1 = "/".join(f"{v:.1f}" for v in r["f1_at"].values())
         print(f"{name:<36} {r['segments']['found']:>5}/{r['segments']['true']:<4} {r['edit_score']:>6.1f} {f1:>16} "
               f"{r['boundary']['precision']:>5.1f}/{r['boundary']['recall']:<5.1f}")
-    if args.errors and len(found) == len(inputs.traces):
+    one_track = len(found) == len(inputs.traces)
+    if args.errors and one_track:
         boundary_errors(inputs, found, params)
-    elif args.errors:
-        print("--errors: needs one timeline per trace (these traces were cut into per-arm tracks)")
+    if args.events and one_track:
+        event_rules(inputs, found, params)
+    if (args.errors or args.events) and not one_track:
+        print("--errors, --events: need one timeline per trace (these traces were cut into per-arm tracks)")
     return 0
 
 
