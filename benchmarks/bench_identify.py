@@ -4,7 +4,9 @@ rendering and perception), beside the whole pipeline's time with twin frames.
 Makes N standard executions in the twin (seeded), then:
 1. ``identify`` with a precomputed fluent table (truth frames read once beforehand), repeated R
    times; per trace: its segmentation + features, plus its share of the dataset's classification;
-2. the whole pipeline once with ``--frames twin`` sources (replay + render + perception at each
+2. the kinematic fluent source (``--frames kinematic``: its atoms computed from each trace at
+   construction), R times, its median per trace;
+3. the whole pipeline once with ``--frames twin`` sources (replay + render + perception at each
    candidate), reporting the time per trace and where it went.
 
 Run: ``python benchmarks/bench_identify.py [--traces 6] [--repeat 7] [--no-twin] [--mode unsupervised]``.
@@ -26,6 +28,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from ringseg.evaluation.tables import PAPER_TIME_S  # noqa: E402
+from ringseg.fluents.kinematic import kinematic_sources
 from ringseg.identify.params import IdentifyParams  # noqa: E402
 from ringseg.identify.pipeline import identify  # noqa: E402
 from twin.execute import execute  # noqa: E402
@@ -80,6 +83,13 @@ def main() -> int:
     seg_ms = float(np.median([t.seconds * 1000 for t in ident.traces]))
     print(f"  of which segmentation + features: {seg_ms:.1f} ms median; classification of all "
           f"{len(ident.truth)} segments: {1000 * ident.classify_seconds:.1f} ms")
+    kin_ms = []
+    for _ in range(args.repeat):
+        t0 = time.perf_counter()
+        kinematic_sources(traces)
+        kin_ms.append(1000 * (time.perf_counter() - t0) / len(traces))
+    print(f"kinematic fluent source (--frames kinematic): median {float(np.median(kin_ms)):.2f} ms per trace; "
+          f"target <= 5 ms: {'met' if np.median(kin_ms) <= 5 else 'NOT met'}")
     if not args.no_twin:
         srcs = [TwinFluents(tr, scene, render=True) for tr, scene in runs]
         t0 = time.perf_counter()
