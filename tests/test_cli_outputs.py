@@ -25,13 +25,17 @@ COMMANDS: dict[str, tuple[str, object]] = {
     "evaluate --plot": ("file", lambda rec, out: ["evaluate", rec, "--json", "e.json", "--plot", out]),
     "view": ("file", lambda rec, out: ["view", rec, "--out", out]),
     "simulate": ("file", lambda rec, out: ["simulate", "--out", out]),
+    "calibrate": ("file", lambda rec, out: ["calibrate", rec, "--auto", "--out", out]),
+    "watch": ("file", lambda rec, out: ["watch", rec, "--reference", rec, "--rate", "0", "--out", out]),
     "replay": ("folder", lambda rec, out: ["replay", rec, "--out", out]),
     "perceive": ("folder", lambda rec, out: ["perceive", rec, "--out", out]),
     "skills": ("folder", lambda rec, out: ["skills", rec, "--out", out]),
     "demo": ("folder", lambda rec, out: ["demo", "--out", out]),
     "dataset": ("folder", lambda rec, out: ["dataset", "test-a", "--out", out]),
 }
-WITH_INPUTS = [c for c in COMMANDS if c not in ("simulate", "demo", "dataset")]
+#: the commands whose outputs may not be an input's sidecar either (calibrate writes the scene sidecar)
+WITH_INPUTS = [c for c in COMMANDS if c not in ("simulate", "demo", "dataset", "calibrate", "watch")]
+INPUT_SPELLINGS = ["run.bag", "./run.bag", "{abs}/run.bag", "sub/../run.bag", "link.bag"]
 
 
 def _name(command: str, stem: str = "out") -> str:
@@ -84,16 +88,26 @@ def test_an_existing_output_needs_overwrite(command, here, capsys):
     assert _listing(here) == before
 
 
-@pytest.mark.parametrize("spelling", ["run.bag", "./run.bag", "{abs}/run.bag", "sub/../run.bag", "link.bag",
-                                      "run.labels.json", "run.scene.json"])
-@pytest.mark.parametrize("command", WITH_INPUTS)
-def test_an_input_or_its_sidecar_is_never_an_output(command, spelling, here, capsys):
+def _refused_as_input(command: str, spelling: str, here: Path, capsys) -> None:
     (here / "sub").mkdir()
     (here / "link.bag").symlink_to(here / "run.bag")
     before = _listing(here)
     assert _run(command, spelling.format(abs=here), "--overwrite") == 2
-    _one_line_error(capsys)
+    # view writes .html only, so its suffix rule refuses the name first
+    _one_line_error(capsys, "expected an .html file name" if command == "view" else "refusing to overwrite it")
     assert _listing(here) == before
+
+
+@pytest.mark.parametrize("spelling", [*INPUT_SPELLINGS, "run.labels.json", "run.scene.json"])
+@pytest.mark.parametrize("command", WITH_INPUTS)
+def test_an_input_or_its_sidecar_is_never_an_output(command, spelling, here, capsys):
+    _refused_as_input(command, spelling, here, capsys)
+
+
+@pytest.mark.parametrize("spelling", INPUT_SPELLINGS)
+@pytest.mark.parametrize("command", ["calibrate", "watch"])
+def test_an_input_is_never_an_output_of_calibrate_or_watch(command, spelling, here, capsys):
+    _refused_as_input(command, spelling, here, capsys)
 
 
 @pytest.mark.parametrize("what", ["null device", "full device", "folder", "parent is a file"])
