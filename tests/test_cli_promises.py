@@ -1,4 +1,5 @@
-"""The command line's promises: one line and exit 2 on bad arguments, nothing left on interrupt."""
+"""The command line's promises: one line and exit 2 on bad arguments (the traceback with --debug),
+nothing left on interrupt, --help and --debug on every command, a progress bar on a terminal only."""
 
 from __future__ import annotations
 
@@ -11,7 +12,9 @@ from pathlib import Path
 
 import pytest
 
-from ringseg.cli import main
+from ringseg.cli import COMMANDS, main
+from ringseg.core.errors import RingsegError
+from ringseg.core.progress import progress, stage
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -56,3 +59,33 @@ def test_no_pybullet_banner_on_stderr(tmp_path):
     assert proc.returncode == 2
     assert proc.stderr.strip().splitlines() == [proc.stderr.strip()] and "pybullet" not in proc.stderr
     assert proc.stderr.startswith("error: ")
+
+
+@pytest.mark.parametrize("command", sorted(COMMANDS))
+def test_every_command_takes_help_and_debug(command, capsys):
+    with pytest.raises(SystemExit) as info:
+        main([command, "--help"])
+    assert info.value.code == 0
+    help_text = capsys.readouterr().out
+    assert help_text.startswith(f"usage: ringseg {command} ") and "--debug" in help_text
+
+
+def test_debug_shows_the_traceback_of_a_bad_input(tmp_path, capsys):
+    missing = str(tmp_path / "missing.bag")
+    assert main(["info", missing]) == 2
+    line = capsys.readouterr().err
+    assert line.startswith("error: ") and "missing.bag" in line and line.count("\n") == 1
+    with pytest.raises(RingsegError) as info:
+        main(["info", missing, "--debug"])
+    assert "missing.bag" in str(info.value)
+
+
+def test_progress_is_a_bar_on_a_terminal_and_silent_otherwise(monkeypatch, capsys):
+    assert list(progress(range(3), "work")) == [0, 1, 2]  # stderr is not a terminal under pytest
+    stage("a stage")
+    assert capsys.readouterr().err == ""
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
+    assert list(progress(range(3), "work")) == [0, 1, 2]
+    stage("a stage")
+    err = capsys.readouterr().err
+    assert "work: " in err and "0/3" in err and "-- a stage\n" in err
