@@ -234,6 +234,18 @@ def test_a_gap_or_a_damaged_record_stops_the_stream_with_exit_2_keeping_what_was
     assert _rows(tmp_path / "damaged.jsonl")  # the segments of the first chunk
 
 
+@pytest.mark.parametrize("frames", ["truth", "twin"])
+def test_a_followed_recording_takes_no_fluents_from_the_twin(frames, tmp_path, capsys):
+    from ringseg.cli import main
+
+    out = tmp_path / "s.jsonl"
+    assert main(["watch", str(tmp_path / "not_yet.mcap"), "--follow", "--reference", str(tmp_path / "ref.bag"),
+                 "--frames", frames, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: --frames: ") and "--frames none" in err[0], err
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_simulate_realtime_writes_the_recording_simulate_writes(tmp_path):
     from ringseg.cli import main
     from ringseg.io.recording import read_recording
