@@ -51,6 +51,25 @@ def test_labels_round_trip_and_bad_fields(tmp_path):
         read_labels(p)
 
 
+def test_the_readme_labels_form_reads_and_each_bad_field_is_named(tmp_path):
+    p = tmp_path / "run.labels.json"
+    ok = [{"start": 1.20, "end": 2.35, "arm": "PSM1", "action": "move_ring", "object": "ring", "color": "red"},
+          {"start": 2.35, "end": 3.0, "arm": "PSM2", "action": "move_peg", "object": "peg", "color": "grey"},
+          {"start": 3.0, "end": 3.5, "arm": "PSM2", "action": "move_center", "object": "center", "color": None},
+          {"start": 3.5, "end": 4.0, "arm": "PSM1", "action": "release", "object": None, "color": None}]
+    p.write_text(json.dumps({"segments": ok}))
+    assert [(s.action, s.object, s.color) for s in read_labels(p)] == [(o["action"], o["object"], o["color"]) for o in ok]
+    bad = [{"start": 1.0, "end": 2.0, "arm": "PSM4", "action": "grasp", "object": "table", "color": "purple", "x": 1}]
+    p.write_text(json.dumps({"segments": bad}))
+    with pytest.raises(LabelsError) as info:
+        read_labels(p)
+    text = str(info.value)
+    assert text.startswith(f"{p}: 4 bad field(s): ") and "\n" not in text
+    for field in ("segments[0].arm", "segments[0].object: expected ring, peg, center or null",
+                  "segments[0].color: expected one of", "unknown field(s) x"):
+        assert field in text, text
+
+
 def test_signature_reports_missing_arm_instead_of_zero_filling():
     t = np.arange(5) * 0.01
     arm = ArmTrace("PSM2", joints=np.zeros((5, 6)), jaw=None, position=np.ones((5, 3)),
