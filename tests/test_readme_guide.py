@@ -50,8 +50,10 @@ def test_the_guide_runs_on_the_real_bag(tmp_path, shared, monkeypatch, capsys):
         errors.append(captured.err)
     assert len(outputs) == 7
     assert "30.8 mm below the board plane" in outputs[0]           # the default scene is warned
+    assert "leaves the workspace by 40.3 mm" in outputs[0] and "(margin 5 mm)" in outputs[0]
     # the bag cannot calibrate itself: one line saying why, nothing written
     assert errors[1].count("\n") == 1 and "--auto found no touch: PSM2 is never still" in errors[1]
+    assert "slower than 3 mm/s for at most 0.38 s at a time" in errors[1]
     assert not (tmp_path / "pitch.scene.json").exists()
     assert "residual" in outputs[2] and "scene check (PSM2 calibrated from touch.bag (4 points, residual RMS" in outputs[2]
     # calibrated: no warning, and the check says which calibration it used
