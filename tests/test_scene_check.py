@@ -37,6 +37,18 @@ def test_the_real_bag_in_the_default_scene_is_warned(shared, capsys):
     assert "below the board plane" in sc["warning"]
 
 
+@pytest.mark.parametrize("command", [["replay", "--out", "poses"], ["view", "--out", "replay.html"],
+                                     ["identify", "--frames", "truth", "--out", "result.json"]])
+def test_replay_view_and_identify_with_the_twin_print_the_warning(command, shared, tmp_path, monkeypatch, capsys):
+    bag = shared("dvrk", "pitch_exp_traj_01_test_cropped.bag")
+    monkeypatch.chdir(tmp_path)
+    scene = default_scene().source
+    assert main([command[0], str(bag), "--scene", scene, *command[1:]]) == 0
+    captured = capsys.readouterr()
+    lines = [x for x in (captured.out + captured.err).splitlines() if x.startswith("warning: scene")]
+    assert len(lines) == 1 and lines[0].startswith(f"warning: scene {scene}: ") and "30.8 mm below" in lines[0]
+
+
 def test_a_twin_recording_passes(tmp_path, capsys):
     out = tmp_path / "run.bag"
     assert main(["simulate", "--out", str(out), "--seed", "3"]) == 0
