@@ -26,7 +26,9 @@ def test_watch_writes_one_whole_line_per_segment_in_decision_order(recordings, c
     assert main(["watch", str(src), "--reference", str(ref), "--rate", "0", "--out", str(out)]) == 0
     rows = [json.loads(line) for line in out.read_text().splitlines()]
     assert rows and out.read_text().endswith("\n")
-    assert {"start", "end", "action", "arms", "decided_at", "delay"} <= set(rows[0])
+    keys = {"start", "end", "action", "arms", "track", "distance", "decided_at", "delay", "fluents"}  # the README's
+    assert all(set(r) == keys for r in rows)
+    assert all(r["delay"] == pytest.approx(r["decided_at"] - r["end"], abs=2e-4) for r in rows)
     decided = [r["decided_at"] for r in rows]
     assert decided == sorted(decided)
     assert all(r["decided_at"] >= r["end"] for r in rows)
