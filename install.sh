@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Installs ringseg and everything it needs on a fresh Debian machine with Python 3.11 (inside a virtual
-# environment when the system Python is marked externally managed, as Debian's own is).
+# Installs ringseg and everything it needs on a fresh Debian machine with Python 3.11, into the Python
+# that runs it (where that Python refuses pip, as Debian's own does by PEP 668, activate a virtual
+# environment first: README).
 #   bash install.sh            system libraries (libusb for open3d), then the project with its test extras
 #   bash install.sh --browser  also Debian's chromium + chromedriver (the viewer's browser tests)
 # Needs root (or sudo) for apt-get; skips apt-get when every package is already there.

@@ -27,14 +27,17 @@ COMMANDS: dict[str, tuple[str, object]] = {
     "simulate": ("file", lambda rec, out: ["simulate", "--out", out]),
     "calibrate": ("file", lambda rec, out: ["calibrate", rec, "--auto", "--out", out]),
     "watch": ("file", lambda rec, out: ["watch", rec, "--reference", rec, "--rate", "0", "--out", out]),
+    "clip": ("file", lambda rec, out: ["clip", rec, "--result", "r.json", "--segment", "0", "--out", out]),
     "replay": ("folder", lambda rec, out: ["replay", rec, "--out", out]),
     "perceive": ("folder", lambda rec, out: ["perceive", rec, "--out", out]),
     "skills": ("folder", lambda rec, out: ["skills", rec, "--out", out]),
     "demo": ("folder", lambda rec, out: ["demo", "--out", out]),
     "dataset": ("folder", lambda rec, out: ["dataset", "test-a", "--out", out]),
+    "clip --gallery": ("folder", lambda rec, out: ["clip", rec, "--result", "r.json", "--gallery", out]),
 }
-#: the commands whose outputs may not be an input's sidecar either (calibrate writes the scene sidecar)
-WITH_INPUTS = [c for c in COMMANDS if c not in ("simulate", "demo", "dataset", "calibrate", "watch")]
+#: the commands whose outputs may not be an input's sidecar either (calibrate's default output is the
+#: recording's scene sidecar: it may write that one)
+WITH_INPUTS = [c for c in COMMANDS if c not in ("simulate", "demo", "dataset", "calibrate")]
 INPUT_SPELLINGS = ["run.bag", "./run.bag", "{abs}/run.bag", "sub/../run.bag", "link.bag"]
 
 
@@ -43,7 +46,7 @@ def _name(command: str, stem: str = "out") -> str:
     kind = COMMANDS[command][0]
     if kind == "folder":
         return stem
-    return stem + {"view": ".html", "simulate": ".bag", "evaluate --plot": ".png"}.get(command, ".json")
+    return stem + {"view": ".html", "simulate": ".bag", "evaluate --plot": ".png", "clip": ".mp4"}.get(command, ".json")
 
 
 def _run(command: str, out: str, *extra: str, rec: str = "run.bag") -> int:
@@ -93,8 +96,9 @@ def _refused_as_input(command: str, spelling: str, here: Path, capsys) -> None:
     (here / "link.bag").symlink_to(here / "run.bag")
     before = _listing(here)
     assert _run(command, spelling.format(abs=here), "--overwrite") == 2
-    # view writes .html only, so its suffix rule refuses the name first
-    _one_line_error(capsys, "expected an .html file name" if command == "view" else "refusing to overwrite it")
+    # view writes .html only and clip videos, so their suffix rules refuse the name first
+    suffix_rule = {"view": "expected an .html file name", "clip": "expected a video file name"}
+    _one_line_error(capsys, suffix_rule.get(command, "refusing to overwrite it"))
     assert _listing(here) == before
 
 
@@ -104,10 +108,9 @@ def test_an_input_or_its_sidecar_is_never_an_output(command, spelling, here, cap
     _refused_as_input(command, spelling, here, capsys)
 
 
-@pytest.mark.parametrize("spelling", INPUT_SPELLINGS)
-@pytest.mark.parametrize("command", ["calibrate", "watch"])
-def test_an_input_is_never_an_output_of_calibrate_or_watch(command, spelling, here, capsys):
-    _refused_as_input(command, spelling, here, capsys)
+@pytest.mark.parametrize("spelling", [*INPUT_SPELLINGS, "run.labels.json"])
+def test_an_input_or_its_labels_is_never_an_output_of_calibrate(spelling, here, capsys):
+    _refused_as_input("calibrate", spelling, here, capsys)
 
 
 @pytest.mark.parametrize("what", ["null device", "full device", "folder", "parent is a file"])

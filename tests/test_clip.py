@@ -100,8 +100,18 @@ def test_bad_outputs_are_refused(made, capsys):
     (d / "full").mkdir(exist_ok=True)
     (d / "full" / "keep.txt").write_text("mine")
     assert _run(d, "--gallery", str(d / "full")) == 2
-    assert "exists and is not an empty folder" in capsys.readouterr().err
+    assert "exists and is not empty; choose a new folder or pass --overwrite" in capsys.readouterr().err
     assert [p.name for p in (d / "full").iterdir()] == ["keep.txt"]
+    (d / "mine.mp4").write_text("mine")
+    assert _run(d, "--segment", "0", "--out", str(d / "mine.mp4")) == 2
+    assert "mine.mp4 exists; choose another name or pass --overwrite" in capsys.readouterr().err
+    assert (d / "mine.mp4").read_text() == "mine"
+    assert _run(d, "--segment", "0", "--out", str(d / "run.bag")) == 2  # an input is refused by its suffix first
+    assert "expected a video file name" in capsys.readouterr().err
+    assert _run(d, "--gallery", str(d / "run.labels.json")) == 2  # and as a gallery, for being an input
+    assert "refusing to overwrite it" in capsys.readouterr().err
+    assert _run(d, "--segment", "0", "--out", str(d / "mine.mp4"), "--overwrite") == 0
+    assert (d / "mine.mp4").read_bytes()[4:8] == b"ftyp"  # an MPEG-4 file in place of the user's
 
 
 def test_an_interrupted_clip_leaves_nothing(tmp_path):

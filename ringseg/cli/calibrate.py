@@ -31,12 +31,15 @@ def run(args: argparse.Namespace) -> int:
     from ringseg.calibration.touches import CalibrationError, calibrate, read_touches
     from ringseg.core.output import check_output_file
     from ringseg.io.recording import read_recording
+    from ringseg.io.labels import labels_path_for
     from ringseg.io.scene import scene_for_recording, scene_path_for, write_scene
     from twin.scene_fit import check_scene, tips_in_rcm
 
+    # what calibrate reads may not be its output, but for the recording's scene sidecar: writing the
+    # calibrated scene there is its default (with --overwrite when one exists)
+    inputs = [args.recording, labels_path_for(args.recording), args.touch, args.scene]
     out = check_output_file(args.out or scene_path_for(args.recording), overwrite=args.overwrite,
-                            inputs=[args.recording] + ([args.touch] if args.touch else []),
-                            option="--out")
+                            inputs=[p for p in inputs if p is not None], option="--out")
     touches = read_touches(args.touch) if args.touch else None
     trace = read_recording(args.recording, **read_options(args))
     scene = scene_for_recording(args.recording, args.scene)

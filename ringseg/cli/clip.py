@@ -7,7 +7,9 @@ camera as perception sees it, primitive arms; ``psm1``/``psm2``: following that 
 the arm and the action burnt into each frame. ``.mp4`` files are MPEG-4 part 2 (OpenCV's ``mp4v``),
 ``.webm`` files VP8; gallery clips are WebM because Chromium does not play ``mp4v``. Segments are
 numbered from 0 in the order of start time (then arm) of the recording's segments in the result.
-Nothing is written on a bad input or when interrupted (clips and gallery are renamed into place whole).
+Nothing is written on a bad input or when interrupted (clips and gallery are renamed into place whole);
+an existing ``--out`` clip or a non-empty ``--gallery`` folder is replaced only with ``--overwrite``,
+and never an input or its sidecars (:mod:`ringseg.core.output`).
 """
 
 from __future__ import annotations
@@ -36,6 +38,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--view", default="overview", help="camera, overview (default), psm1 or psm2")
     p.add_argument("--out", metavar="FILE", help="the clip (.mp4 or .webm); not with --gallery")
     p.add_argument("--max-frames", type=int, default=MAX_FRAMES, help=f"refuse longer clips ({MAX_FRAMES} frames)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an existing --out clip, or the clips and index.html of a --gallery folder")
 
 
 def _slug(text: str) -> str:
@@ -90,10 +94,12 @@ def gallery_index(title: str, clips: list[tuple[str, object]]) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from ringseg.cli.replay import _read
-    from ringseg.core.atomic import atomic_path, write_text
+    from ringseg.core.atomic import write_text
+    from ringseg.core.output import check_output_file, check_output_folder, staged_folder
     from ringseg.core.progress import progress, stage
+    from ringseg.io.sidecar import with_sidecars
     from ringseg.io.scene import scene_for_recording
-    from twin.clip import ClipRenderer, clip_frames, frame_times, write_video
+    from twin.clip import FOURCC, ClipRenderer, clip_frames, frame_times, write_video
     from twin.clip_views import check_view
     from twin.replay import replay
     from viewer.result import read_result
@@ -103,6 +109,13 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError("--out", "expected --out FILE for one clip, or --gallery DIR (not both)")
     if args.end is not None and args.start is None:
         raise ParameterError("--to", "expected --from T as well")
+    inputs = with_sidecars([args.recording, args.result, args.scene])
+    if args.gallery is None:
+        if Path(args.out).suffix.lower() not in FOURCC:
+            raise ParameterError("--out", f"expected a video file name ending in {' or '.join(FOURCC)}, got {args.out!r}")
+        check_output_file(args.out, inputs=inputs, overwrite=args.overwrite, option="--out")
+    else:
+        check_output_folder(args.gallery, inputs=inputs, overwrite=args.overwrite, option="--gallery")
     trace = _read(args.recording)
     scene = scene_for_recording(args.recording, args.scene)
     check_view(args.view, scene)
@@ -112,8 +125,6 @@ def run(args: argparse.Namespace) -> int:
     t0, t1 = float(trace.time[0]), float(trace.time[-1])
     if args.gallery is not None:
         folder = Path(args.gallery)
-        if folder.exists() and (not folder.is_dir() or any(folder.iterdir())):
-            raise ParameterError("--gallery", f"{folder} exists and is not an empty folder")
         # a segment shorter than one frame has no clip (the gallery says how many)
         spans = [(s.start, s.end, s) for s in segments if (min(s.end, t1) - max(s.start, t0)) * 30 >= 1 - 1e-9]
         if not spans:
@@ -140,14 +151,13 @@ def run(args: argparse.Namespace) -> int:
             print(f"wrote {args.out}: {n} frames ({n / 30:.2f} s at 30 fps) of {spans[0][0]:.2f}-{spans[0][1]:.2f} s, "
                   f"view {args.view}")
             return 0
-        with atomic_path(folder, suffix="") as tmp:
-            tmp.mkdir()
+        with staged_folder(folder, overwrite=args.overwrite, option="--gallery") as tmp:
             clips = []
             for k, ((_, _, seg), ts) in enumerate(progress(list(zip(spans, times)), desc="clips", total=len(spans))):
                 name = f"{k:03d}_{_slug(seg.action)}_{_slug(seg.arm)}.webm"
                 write_video(tmp / name, clip_frames(renderer, ts, labeller(seg), colors))
                 clips.append((name, seg))
-            # renamed onto DIR when complete (an empty DIR is replaced)
+            # moved into DIR when complete
             write_text(tmp / "index.html", gallery_index(f"{Path(args.recording).name}: identified actions", clips))
     short = len(segments) - len(clips)
     print(f"wrote {folder}/index.html and {len(clips)} clips (view {args.view})"

@@ -38,7 +38,9 @@ def add_identification_arguments(p: argparse.ArgumentParser) -> None:
                              f"unsupervised: no labels (default: {d.mode} when an input or --reference is "
                              "labelled, else unsupervised, said in one line)")
     inputs.add_argument("--frames", choices=FRAME_SOURCES, default=frames,
-                        help=f"where fluents come from; none: kinematics only (default: {frames})")
+                        help="where fluents come from: recorded camera frames, frames the twin renders and "
+                             "perceives, the twin's true poses, kinematic atoms read from the trace alone "
+                             f"(jaws closed; for recordings without a camera), or none (default: {frames})")
     inputs.add_argument("--preset", choices=tuple(PRESETS), default=preset,
                         help="paper: the paper's literal reading (changepoints at |d2| peaks, the strongest of "
                              "a cluster kept, first-occurrence seeds, no speed gate); see "

@@ -30,7 +30,8 @@ import sys
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("source", help="a recording (.bag, .mcap, ROS 2 bag folder, .csv), or one being written")
     p.add_argument("--reference", required=True,
-                   help="a labelled recording (a .labels.json beside it), or a result.json of identify: the prototypes")
+                   help="a labelled recording (a .labels.json beside it), a dataset folder, or a result.json of "
+                        "identify: the prototypes")
     p.add_argument("--out", default=None, help="segments.jsonl (default: standard output)")
     p.add_argument("--overwrite", action="store_true", help="replace --out if it exists")
     p.add_argument("--rate", type=float, default=1.0, help="playback rate: 1 real time, 0 as fast as possible (default: 1)")
@@ -40,7 +41,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="when following: stop once nothing new came for S seconds (default: until the writer closes it)")
     p.add_argument("--frames", choices=("none", "truth", "twin"), default="none",
                    help="fluents: none (kinematics only), truth or twin (needs the scene beside each recording)")
-    p.add_argument("--mode", choices=("prototype", "unsupervised"), default="prototype")
+    p.add_argument("--mode", choices=("prototype", "unsupervised"), default="prototype",
+                   help="prototype: one labelled seed per action of the reference (default); unsupervised: the "
+                        "medoids of the reference's unsupervised groups, no label read")
     p.add_argument("--live", action="store_true", help="also show the arms and the labels in the meshcat viewer")
 
 
@@ -61,12 +64,14 @@ def run(args: argparse.Namespace) -> int:
     from ringseg.core.output import check_output_file
     from ringseg.identify.params import IdentifyParams
     from ringseg.io.inputs import load_inputs
+    from ringseg.io.sidecar import with_sidecars
     from ringseg.online.follow import JsonLines, follow, play
     from ringseg.online.reference import fit_reference
 
     followed = _is_followed(args)
     if args.out:
-        check_output_file(args.out, inputs=[args.source, args.reference], overwrite=args.overwrite, option="--out")
+        check_output_file(args.out, inputs=with_sidecars([args.source, args.reference]), overwrite=args.overwrite,
+                          option="--out")
     if followed and args.frames != "none":
         raise ParameterError("--frames", "fluents from the twin need the whole recording; a followed recording "
                                          "is watched with --frames none")
