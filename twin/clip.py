@@ -272,6 +272,16 @@ def _quiet_stderr() -> Iterator[None]:
         os.close(devnull)
 
 
+def video_fourcc(path: str | Path, where: str | None = None) -> str:
+    """The OpenCV codec of a video file name (:data:`FOURCC` by its suffix); a name of another suffix
+    raises :class:`ParameterError` naming ``where`` (default: the path)."""
+    fourcc = FOURCC.get(Path(path).suffix.lower())
+    if fourcc is None:
+        raise ParameterError(where or str(path), f"expected a video file name ending in {' or '.join(FOURCC)}, "
+                                                 f"got {str(path)!r}")
+    return fourcc
+
+
 def write_video(path: str | Path, frames: Iterable[np.ndarray], fps: float = FPS) -> int:
     """Write BGR ``frames`` (all of one size) to ``path`` (.mp4: mp4v, .webm: VP8) atomically: a temporary
     file beside it is renamed onto it only when every frame is written (nothing is left on an error or
@@ -279,9 +289,7 @@ def write_video(path: str | Path, frames: Iterable[np.ndarray], fps: float = FPS
     import cv2
 
     path = Path(path)
-    fourcc = FOURCC.get(path.suffix.lower())
-    if fourcc is None:
-        raise ParameterError(str(path), f"expected a video file name ending in {' or '.join(FOURCC)}")
+    fourcc = video_fourcc(path)
     n = 0
     with atomic_path(path) as tmp:
         writer = None

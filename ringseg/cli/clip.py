@@ -99,7 +99,7 @@ def run(args: argparse.Namespace) -> int:
     from ringseg.core.progress import progress, stage
     from ringseg.io.sidecar import with_sidecars
     from ringseg.io.scene import scene_for_recording
-    from twin.clip import FOURCC, ClipRenderer, clip_frames, frame_times, write_video
+    from twin.clip import ClipRenderer, clip_frames, frame_times, video_fourcc, write_video
     from twin.clip_views import check_view
     from twin.replay import replay
     from viewer.result import read_result
@@ -111,8 +111,7 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError("--to", "expected --from T as well")
     inputs = with_sidecars([args.recording, args.result, args.scene])
     if args.gallery is None:
-        if Path(args.out).suffix.lower() not in FOURCC:
-            raise ParameterError("--out", f"expected a video file name ending in {' or '.join(FOURCC)}, got {args.out!r}")
+        video_fourcc(args.out, "--out")
         check_output_file(args.out, inputs=inputs, overwrite=args.overwrite, option="--out")
     else:
         check_output_folder(args.gallery, inputs=inputs, overwrite=args.overwrite, option="--gallery")

@@ -6,11 +6,6 @@ from __future__ import annotations
 import numpy as np
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product of two (3,) vectors (np.cross is slow on tiny arrays)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
-
-
 def cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Row-wise cross products of (K, 3) arrays: ``np.cross(a, b)`` bit for bit (the same products
     and differences), without its axis handling."""
@@ -35,7 +30,7 @@ def tangents(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     n = normal
     e1 = np.array([0.0, n[2], -n[1]]) if abs(n[0]) < 0.9 else np.array([-n[2], 0.0, n[0]])
     e1 = e1 / np.sqrt(e1 @ e1)
-    return e1, _cross(n, e1)
+    return e1, cross_rows(n[None], e1[None])[0]
 
 
 def subset(n: int, k: int, rng: np.random.Generator) -> np.ndarray:
