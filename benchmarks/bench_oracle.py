@@ -45,8 +45,8 @@ from bench_segmenters import parse_set, surgeons_subset
 
 from ringseg.evaluation.evaluate import evaluate
 from ringseg.evaluation.metrics import boundary_counts, true_boundaries
-from ringseg.fluents.kinematic import KinematicParams, closed_lowpassed
-from ringseg.identify.adaptive import jaw_events
+from ringseg.identify.adaptive import jaw_transitions
+from ringseg.identify.confirmed_events import confirm_events
 from ringseg.identify.features import segment_features
 from ringseg.identify.params import IdentifyParams
 from ringseg.identify.pipeline import (
@@ -138,12 +138,8 @@ def _trace_events(tr, ts: TraceSegments, params: IdentifyParams) -> list[tuple[f
     out = []
     for slot, j in enumerate(range(7, raw.shape[1], 8)):
         jaw = seg.filtered[:, j] * np.abs(raw[:, j]).max()  # back in rad, as segmentation scales it
-        if not np.isfinite(jaw).all():
-            continue
-        closed = closed_lowpassed(jaw, KinematicParams())
-        times = jaw_events(seg.time, [jaw], params.segmentation.min_spacing_s)
-        at = np.searchsorted(seg.time, times)
-        out.extend((float(x), slot, bool(closed[i])) for x, i in zip(times, at))
+        times, closing = jaw_transitions(seg.time, jaw, params.segmentation.min_spacing_s)
+        out.extend((float(x), slot, bool(c)) for x, c in zip(times, closing))
     return sorted(out)
 
 
@@ -201,6 +197,7 @@ def main() -> int:
     labels = [s.action for t in inputs.traces for s in (t.segments or ())]
     params = IdentifyParams.for_inputs(kind=inputs.kind, frames=args.frames, n_classes=len(class_list(labels)),
                                        mode="prototype", **parse_set(args.set))
+    params = confirm_events(params, inputs.traces[params.reference])  # as identify does before segmenting
     sources = fluent_sources(inputs, args.frames)
     found = [t for tr, src, name in zip(inputs.traces, sources, inputs.names)
              for t in segment_trace(tr, src, params, name)]

@@ -20,6 +20,7 @@ from ringseg.batch.cluster import (
 from ringseg.batch.recordings import (
     Recording,
     Segmented,
+    read_trace,
     recordings,
     segment_recording,
     segment_recordings,
@@ -28,5 +29,5 @@ from ringseg.batch.recordings import (
 )
 
 __all__ = ["WORKERS_ENV", "Batch", "Failure", "Recording", "Segmented", "default_workers", "local_cluster",
-           "mapper", "peak_memory_mb", "raise_failures", "recordings", "report", "run_each", "segment_recording",
+           "mapper", "peak_memory_mb", "raise_failures", "read_trace", "recordings", "report", "run_each", "segment_recording",
            "segment_recordings", "shipped", "source_summary"]

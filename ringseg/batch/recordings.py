@@ -141,16 +141,28 @@ def segment_recording(rec: Recording, params: Any, make_source: Callable[..., An
     sidecar it has is valid, make its fluent source (``make_source(trace, path, scene=, where=name)``,
     the twin's replay and perception among them) and segment it (``segment_trace``)."""
     from ringseg.identify.pipeline import segment_trace
-    from ringseg.io.recording import read_recording
     from ringseg.io.sidecar import require_labels
 
     with _local(rec) as (path, options, scene):
-        trace = rec.trace if rec.trace is not None else read_recording(path, **options)
+        trace = _read(rec, path, options)
         if labels:
             require_labels(trace)
         source = make_source(trace, path, scene=scene, where=rec.name)
         traces = segment_trace(trace, source, params, rec.name)
     return Segmented(traces, source_summary(source))
+
+
+def read_trace(rec: Recording) -> Any:
+    """``rec``'s trace: as given, or read (:func:`ringseg.io.recording.read_recording`, a shipped
+    recording from its bytes) where this runs."""
+    with _local(rec) as (path, options, _):
+        return _read(rec, path, options)
+
+
+def _read(rec: Recording, path: Path, options: dict[str, Any]) -> Any:
+    from ringseg.io.recording import read_recording
+
+    return rec.trace if rec.trace is not None else read_recording(path, **options)
 
 
 def segment_recordings(recs: Sequence[Recording], params: Any, make_source: Callable[..., Any], *,

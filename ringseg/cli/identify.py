@@ -153,6 +153,7 @@ def run(args: argparse.Namespace) -> int:
     from ringseg.core.atomic import write_json
     from ringseg.core.output import check_output_file
     from ringseg.core.progress import progress
+    from ringseg.identify.confirmed_events import dropped_note
     from ringseg.identify.pipeline import executions, identify_authors
     from ringseg.io.authors import read_authors_segments
     from ringseg.io.inputs import RECORDING_KINDS, input_kind, load_inputs
@@ -194,7 +195,7 @@ def run(args: argparse.Namespace) -> int:
     apart = sorted({t.name for t in ident.traces if t.track})
     print(f"{n} segments in {n_rec} recording(s), mode {params.mode}, frames {args.frames} -> {args.out}"
           + (f"; segmented per arm (both arms at once): {', '.join(apart)}" if apart else ""))
-    for note in notes:
+    for note in notes + [n for n in [dropped_note(ident.params)] if n]:
         print(note if note.startswith("warning:") else "note: " + note)
     if params.mode == "prototype":
         print("note: " + out["labels_used"])

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import argparse
 import functools
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from ringseg.core.errors import ParameterError
@@ -62,6 +62,7 @@ def identify_recordings(args: argparse.Namespace, paths: list[str], params: Any,
     ref = read_reference(ref_path) if ref_path is not None else None
     refs = [] if ref is None else [Recording(n, n, scene=scene, trace=t) for t, n in zip(ref.traces, ref.names)]
     refs = [shipped(r) for r in refs] if args.ship else refs
+    params = _confirmed(params, ref, recs)
     done = segment_recordings(refs + recs, params, functools.partial(fluent_source, frames=args.frames),
                                     labels=labels, workers=args.workers, scheduler=args.scheduler)
     k = len(refs)
@@ -83,3 +84,25 @@ def identify_recordings(args: argparse.Namespace, paths: list[str], params: Any,
     ref_tracks = [t for s in done.results[:k] for t in s.traces]
     return Identified(identify_segments(ref_tracks + tracks, reference_params(params, ref.seeds_only)), ref.names, notes, sources,
                       inputs)
+
+
+def _confirmed(params: Any, ref: Any, recs: list) -> Any:
+    """``params`` with the jaw events' kinds the reference execution confirms
+    (:func:`ringseg.identify.confirmed_events.confirm_events`): the first trace of ``ref`` (the
+    ``--reference``, read) or else the input recording at ``params.reference``, read here before the
+    tasks run (one that cannot be read confirms nothing: its task reports the error)."""
+    from ringseg.batch import read_trace
+    from ringseg.core.errors import RingsegError
+    from ringseg.identify.confirmed_events import confirm_events, confirms
+    from ringseg.identify.reference import reference_params
+
+    if ref is not None:
+        confirmed = confirm_events(reference_params(params, ref.seeds_only), ref.traces[0] if ref.traces else None)
+        return replace(params, segmentation=confirmed.segmentation)
+    if not confirms(params) or params.reference >= len(recs):
+        return params
+    try:
+        trace = read_trace(recs[params.reference])
+    except RingsegError:
+        trace = None
+    return confirm_events(params, trace)

@@ -16,6 +16,9 @@ MODES = ("prototype", "unsupervised")
 SEED_CHOICES = ("medoid", "first")
 #: Label-free short/long splits by name (a number is a duration threshold in s).
 SPLITS = ("auto", "seed", "extent", "otsu", "none")
+#: Which kinds of jaw event cut a recording with ``anchors="jaw-only"``: ``"confirmed"``, those the
+#: reference execution's boundaries confirm (:mod:`ringseg.identify.confirmed_events`), or ``"all"``.
+JAW_EVENTS = ("confirmed", "all")
 #: What the inputs are: a dataset folder (manifest.json), JIGSAWS, the authors' pre-cut segments, recordings.
 INPUT_KINDS = ("dataset", "jigsaws", "authors", "recordings")
 #: Where fluents come from (``--frames``); ``"none"``: kinematics only, no fluents; ``"kinematic"``:
@@ -36,7 +39,9 @@ PROTOTYPE_NOTE = ("prototype mode uses the labels of the reference execution onl
                   "per action: the medoid of that action's segments there (seeds='medoid', the default) or "
                   "its first occurrence (seeds='first'); an action the reference lacks takes its first "
                   "occurrence in the dataset; with sequence='viterbi' (the default without a camera) the order of "
-                  "the reference's labels is a prior on each timeline's sequence of actions; no other label is used")
+                  "the reference's labels is a prior on each timeline's sequence of actions; without a camera "
+                  "(jaw_events='confirmed') a kind of jaw event the reference shows at least twice and never at one of "
+                  "its boundaries cuts no recording; no other label is used")
 UNSUPERVISED_NOTE = "unsupervised mode uses no labels; groups are named by the best one-to-one matching to the true actions"
 
 
@@ -73,6 +78,12 @@ class IdentifyParams:
             execution's action sequence as a prior (:mod:`ringseg.identify.sequence_prior`; the
             reference's labels, the ones its seeds read), set by :meth:`for_inputs` where no camera
             gives fluents; ``"off"`` (default): each segment's nearest seed.
+        jaw_events: :data:`JAW_EVENTS`; ``"confirmed"`` (default): in prototype mode with
+            ``anchors="jaw-only"``, a kind of jaw event (an arm's closings, or its openings) that
+            the reference execution shows at least twice and never within ``min_spacing_s / 2`` of
+            one of its labelled boundaries cuts no recording (:mod:`ringseg.identify.confirmed_events`;
+            set in ``segmentation.dropped_events`` when identification starts); ``"all"``: every
+            lasting event cuts.
         k: the retrieved-list length (None: the occurrences of the most frequent true action,
             known at evaluation time).
     """
@@ -88,6 +99,7 @@ class IdentifyParams:
     group_distance: str = "boolean"
     grammar: str = "search"
     sequence: str = "off"
+    jaw_events: str = "confirmed"
     k: int | None = None
 
     @classmethod
@@ -159,6 +171,7 @@ class IdentifyParams:
         check_choice("group_distance", self.group_distance, GROUP_DISTANCES)
         check_choice("grammar", self.grammar, GRAMMARS)
         check_choice("sequence", self.sequence, SEQUENCE_PRIORS)
+        check_choice("jaw_events", self.jaw_events, JAW_EVENTS)
         if self.reference < 0:
             raise ParameterError("reference", f"expected an execution index >= 0, got {self.reference}")
 

@@ -24,6 +24,7 @@ from ringseg.identify.classify import (
     reference_seeds,
     split_short,
 )
+from ringseg.identify.confirmed_events import confirm_events
 from ringseg.identify.distance import Distances
 from ringseg.identify.features import SegmentFeatures, segment_features
 from ringseg.identify.longtrack import (
@@ -339,11 +340,14 @@ def reference_sequence(traces: Sequence[TraceSegments], execution: Sequence[int]
 def identify(traces: Sequence[Trace], sources: Sequence[FluentSource | None], params: IdentifyParams | None = None,
              names: Sequence[str] | None = None,
              on_trace: Callable[[int], None] | None = None) -> Identification:
-    """Segment every trace with its fluent source, then classify all segments together."""
+    """Segment every trace with its fluent source, then classify all segments together (the jaw
+    events' kinds confirmed by the reference execution ``traces[params.reference]`` first:
+    :func:`ringseg.identify.confirmed_events.confirm_events`)."""
     params = params or IdentifyParams()
     params.check()
     if len(sources) != len(traces):
         raise ParameterError("frames", f"one fluent source per trace expected ({len(traces)}), got {len(sources)}")
+    params = confirm_events(params, traces[params.reference] if params.reference < len(traces) else None)
     names = list(names) if names is not None else [t.source.path for t in traces]
     out = []
     for i, (tr, src) in enumerate(zip(traces, sources)):

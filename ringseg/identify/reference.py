@@ -33,8 +33,10 @@ def choose_mode(params: IdentifyParams, mode_given: bool, labelled: bool,
 def reference_params(params: IdentifyParams, seeds_only: bool = False) -> IdentifyParams:
     """``params`` for recordings classified after a labelled reference: prototype mode, the first
     execution (the reference's) giving the seeds; without the sequence prior when only the seeds are
-    labelled (``seeds_only``: their order is not the reference's action sequence)."""
-    return replace(params, mode="prototype", reference=0, sequence="off" if seeds_only else params.sequence)
+    labelled (``seeds_only``: their order is not the reference's action sequence, nor are their
+    boundaries the actions', so every jaw event cuts: ``jaw_events="all"``)."""
+    return replace(params, mode="prototype", reference=0, sequence="off" if seeds_only else params.sequence,
+                   jaw_events="all" if seeds_only else params.jaw_events)
 
 
 def identify_with_reference(reference: Sequence[Trace], reference_sources: Sequence[FluentSource | None],

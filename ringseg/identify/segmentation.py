@@ -29,7 +29,7 @@ import numpy as np
 
 from ringseg.core.errors import ParameterError
 from ringseg.core.model import Signature
-from ringseg.identify.adaptive import jaw_events
+from ringseg.identify.adaptive import event_kind, jaw_transitions
 from ringseg.identify.merge import merge_similar
 from ringseg.identify.peer import ruptures_changepoints
 from ringseg.identify.peaks import (
@@ -124,6 +124,10 @@ class SegmentationParams:
             ``min_spacing_s`` (the shortest action) drops both its events; a trace without an event
             keeps Algorithm 1's candidates. ``IdentifyParams.for_inputs`` sets it where no camera
             gives fluents.
+        dropped_events: with ``anchors="jaw-only"``, the kinds of jaw event that cut nothing,
+            ``"<arm> closes"`` or ``"<arm> opens"`` (:func:`ringseg.identify.adaptive.event_kind`):
+            learned from the reference execution by :func:`ringseg.identify.confirmed_events.confirm_events`
+            (a kind the reference's boundaries never confirm); () cuts at every event.
         segmenter: :data:`SEGMENTERS`; ``"ruptures"`` replaces the candidates and the spacing rule by
             BIC-penalised PELT (:mod:`ringseg.identify.peer`), for comparison.
     """
@@ -147,6 +151,7 @@ class SegmentationParams:
     merge: str = "off"
     segmenter: str = "algorithm1"
     anchors: str = "none"
+    dropped_events: tuple[str, ...] = ()
 
     def check(self) -> None:
         """Raise :class:`ParameterError` for a value outside its valid range (before any work)."""
@@ -177,6 +182,9 @@ class SegmentationParams:
         check_choice("merge", self.merge, MERGES)
         check_choice("segmenter", self.segmenter, SEGMENTERS)
         check_choice("anchors", self.anchors, ANCHORS)
+        for kind in self.dropped_events:
+            if not (isinstance(kind, str) and kind.rpartition(" ")[2] in ("closes", "opens") and " " in kind):
+                raise ParameterError("dropped_events", f"expected kinds '<arm> closes' or '<arm> opens', got {kind!r}")
         if self.speed_gate and self.placement != "motion":
             raise ParameterError("speed_gate", f"keeps peaks placed where the tool is slow, which needs placement "
                                  f"'motion' (a {self.placement!r} peak lies inside the motion); use 0 with "
@@ -295,7 +303,7 @@ def segment_signature(signature: Signature, fluents_at: FluentSource | None = No
     cand = time[idx]
     if params.anchors == "jaw-only":
         jaws = range(7, filtered.shape[1], 8)  # the low-passed jaws back in rad (preprocess divides by max |jaw|)
-        per_jaw = [jaw_events(time, [filtered[:, j] * m], params.min_spacing_s) for j, m in zip(jaws, jaw_scales)]
+        per_jaw = [_kept_events(time, filtered[:, j] * m, signature.arms[j // 8], params) for j, m in zip(jaws, jaw_scales)]
         events = np.sort(np.concatenate(per_jaw)) if per_jaw else np.zeros(0)
         if len(events):  # the jaws' events cut the trace: each is placed at its jaw's column
             cand, strength = events, np.ones(len(events))
@@ -318,6 +326,15 @@ def segment_signature(signature: Signature, fluents_at: FluentSource | None = No
     return Segmentation(time=time, filtered=filtered, d2=d2, active=active, candidates=cand, spaced=spaced,
                         changepoints=kept, fluents=fl, removed_by_fluents=removed, frames_requested=calls,
                         speeds=speeds, placed=placed)
+
+
+def _kept_events(time: np.ndarray, jaw: np.ndarray, arm: str, params: SegmentationParams) -> np.ndarray:
+    """The times (s) of ``arm``'s jaw events (``jaw``: (n,) rad, low-passed) that cut the trace:
+    its lasting closings and openings (:func:`ringseg.identify.adaptive.jaw_transitions`, blips of
+    under ``min_spacing_s`` dropped), less those of ``params.dropped_events``' kinds."""
+    times, closing = jaw_transitions(time, jaw, params.min_spacing_s)
+    keep = [event_kind(arm, bool(c)) not in params.dropped_events for c in closing]
+    return times[np.asarray(keep, dtype=bool)] if len(times) else times
 
 
 def _raw_reads(time: np.ndarray, values: np.ndarray, params: SegmentationParams,
