@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import functools
+import time
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -62,9 +63,14 @@ def identify_recordings(args: argparse.Namespace, paths: list[str], params: Any,
     ref = read_reference(ref_path) if ref_path is not None else None
     refs = [] if ref is None else [Recording(n, n, scene=scene, trace=t) for t, n in zip(ref.traces, ref.names)]
     refs = [shipped(r) for r in refs] if args.ship else refs
+    t0 = time.perf_counter()
     params = _confirmed(params, ref, recs)
+    confirming = time.perf_counter() - t0
     done = segment_recordings(refs + recs, params, functools.partial(fluent_source, frames=args.frames),
                                     labels=labels, workers=args.workers, scheduler=args.scheduler)
+    at = 0 if ref is not None else params.reference  # the reference execution's recording
+    if at < len(done.results) and done.results[at] is not None:  # reading its jaw events: its time
+        done.results[at].traces[0].seconds += confirming
     k = len(refs)
     raise_failures(Batch(done.results[:k], [f for f in done.failures if f.index < k]), "references")
     inputs = Batch(done.results[k:], [Failure(f.name, f.error, f.index - k) for f in done.failures

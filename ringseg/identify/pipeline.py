@@ -347,11 +347,16 @@ def identify(traces: Sequence[Trace], sources: Sequence[FluentSource | None], pa
     params.check()
     if len(sources) != len(traces):
         raise ParameterError("frames", f"one fluent source per trace expected ({len(traces)}), got {len(sources)}")
+    t0 = _time.perf_counter()
     params = confirm_events(params, traces[params.reference] if params.reference < len(traces) else None)
+    confirming = _time.perf_counter() - t0  # counted in the reference's segmentation time
     names = list(names) if names is not None else [t.source.path for t in traces]
     out = []
     for i, (tr, src) in enumerate(zip(traces, sources)):
-        out.extend(segment_trace(tr, src, params, names[i]))
+        tracks = segment_trace(tr, src, params, names[i])
+        if i == params.reference:
+            tracks[0].seconds += confirming
+        out.extend(tracks)
         if on_trace:
             on_trace(i)
     return identify_segments(out, params)
