@@ -90,13 +90,15 @@ def compute(folder: Path, names: list[str] | None = None) -> dict[str, dict]:
 
 def compute_group(folder: Path, group: str) -> dict[str, dict]:
     """The summaries of one group of cases (a dataset with both frame sources, the authors' segments,
-    or JIGSAWS) by library calls: one segmentation serves both modes, as in ``ringseg demo``, and the
+    or JIGSAWS) by library calls: one segmentation serves both modes where their parameters agree (the
+    jaw-event kinds the reference confirms apply in prototype mode only), as in ``ringseg demo``, and the
     truth reads the twin's replay (:meth:`twin.fluent_source.TwinFluents.truth_source`). The
     numbers are those of ``ringseg evaluate`` on the same input (the golden file is made that way)."""
     import dataclasses
 
     sys.path.insert(0, str(ROOT))
     from ringseg.evaluation.evaluate import evaluate, order_keys
+    from ringseg.identify.confirmed_events import confirm_events
     from ringseg.identify.params import IdentifyParams
     from ringseg.identify.pipeline import (
         class_list,
@@ -119,11 +121,13 @@ def compute_group(folder: Path, group: str) -> dict[str, dict]:
 
     def run(name: str, frames: str, sources: list) -> None:
         params = IdentifyParams.for_inputs(kind=inputs.kind, frames=frames, n_classes=n_classes)
-        segmented = []
-        for trace, src, trace_name in zip(inputs.traces, sources, inputs.names):
-            segmented.extend(segment_trace(trace, src, params, trace_name))
-        for mode in MODES:
-            ident = identify_segments(segmented, dataclasses.replace(params, mode=mode))
+        segmented: dict = {}  # segmentation parameters -> the tracks
+        for mode in MODES:  # each mode's jaw-event kinds as identify confirms them
+            mine = confirm_events(dataclasses.replace(params, mode=mode), inputs.traces[params.reference])
+            if mine.segmentation not in segmented:
+                segmented[mine.segmentation] = [t for trace, src, trace_name in zip(inputs.traces, sources, inputs.names)
+                                                for t in segment_trace(trace, src, mine, trace_name)]
+            ident = identify_segments(segmented[mine.segmentation], mine)
             out[f"{name}/{mode}"] = summary(order_keys(evaluate(ident)))
 
     if group == "jigsaws-knot-tying":
