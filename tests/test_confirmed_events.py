@@ -3,6 +3,7 @@ they then cut (``jaw_events="confirmed"``), on synthetic traces with a known ans
 
 from __future__ import annotations
 
+import json
 from dataclasses import replace
 
 import numpy as np
@@ -25,6 +26,7 @@ from ringseg.identify.params import IdentifyParams
 from ringseg.identify.pipeline import identify
 from ringseg.identify.reference import reference_params
 from ringseg.identify.segmentation import SegmentationParams
+from ringseg.io.result import result_json
 
 RATE = 100.0
 
@@ -91,6 +93,8 @@ def test_the_segmentation_drops_the_unconfirmed_kind_in_every_recording():
         np.testing.assert_allclose(kept.segmentation.changepoints, times[~closing], atol=1.5 / RATE)
         assert set(kept.segmentation.changepoints) <= set(all_events.segmentation.changepoints)
     assert "PSM2 closes" in dropped_note(confirmed.params) and dropped_note(every.params) is None
+    saved = json.loads(json.dumps(result_json(confirmed, "kinematic", [])))  # what result.json holds
+    assert saved["parameters"]["segmentation"]["dropped_events"] == ["PSM2 closes"]
 
 
 def test_nothing_is_dropped_without_labels_or_outside_prototype_mode():
@@ -131,8 +135,6 @@ def test_bad_values_are_refused_before_any_work():
 def test_jigsaws_knot_tying_default_command_meets_its_targets(tmp_path, capsys):
     """``ringseg evaluate ../shared/data/jigsaws/Knot_Tying --frames kinematic``: the segment count
     within 0.7-1.3x of the gestures', edit and F1@10 >= 50, F1@25 >= 40, boundary P and R >= 50 %."""
-    import json
-
     from conftest import shared_path
 
     from ringseg.cli import main
