@@ -3,8 +3,9 @@ normalised features, :mod:`ringseg.identify.peer`), each with every fluent sourc
 ``ringseg evaluate`` takes (a JIGSAWS task folder, a dataset folder).
 
 Per (segmenter, frames): segments found / true, edit score, F1@{10,25,50}, boundary precision / recall
-at 0.5 s, and the median identification time per trace (ms; the kinematic source's construction
-included when it is the source). For JIGSAWS, ``--surgeons BCDE`` keeps the trials of those surgeons
+at 0.5 s, the median identification time per trace (ms; the kinematic source's construction
+included when it is the source) and the kinds of jaw event the reference did not confirm
+(:mod:`ringseg.identify.confirmed_events`). For JIGSAWS, ``--surgeons BCDE`` keeps the trials of those surgeons
 (e.g. a development set B-E and a check set F-I); prototype mode's reference is then the first kept
 trial.
 
@@ -65,10 +66,12 @@ def row(inputs: Inputs, segmenter: str, frames: str, mode: str, changes: dict | 
     else:
         sources = fluent_sources(inputs, frames)
     source_ms = (time.perf_counter() - t0) * 1000 / len(inputs.traces) if frames == "kinematic" else 0.0
-    r = evaluate(identify(inputs.traces, sources, params, inputs.names), 0.5)
+    ident = identify(inputs.traces, sources, params, inputs.names)
+    r = evaluate(ident, 0.5)
     return {"segmenter": segmenter, "frames": frames, "found": r["segments"]["found"], "true": r["segments"]["true"],
             "edit": r["edit_score"], "f1_at": r["f1_at"], "precision": r["boundary"]["precision"],
-            "recall": r["boundary"]["recall"], "ms": r["timing_ms"]["identify_median"] + source_ms}
+            "recall": r["boundary"]["recall"], "ms": r["timing_ms"]["identify_median"] + source_ms,
+            "dropped_events": list(ident.params.segmentation.dropped_events)}
 
 
 def main() -> int:
@@ -89,11 +92,11 @@ def main() -> int:
     changes = parse_set(args.set)
     atoms = tuple(args.atoms.split(",")) if args.atoms else None
     rows = [row(inputs, s, f, args.mode, changes, atoms) for s in args.segmenters.split(",") for f in args.frames.split(",")]
-    print(f"{'segmenter':<11} {'frames':<10} {'found/true':>10} {'edit':>6} {'F1@10/25/50':>16} {'P/R @0.5s':>12} {'ms':>6}")
+    print(f"{'segmenter':<11} {'frames':<10} {'found/true':>10} {'edit':>6} {'F1@10/25/50':>16} {'P/R @0.5s':>12} {'ms':>6}  jaw events dropped")
     for x in rows:
         f1 = "/".join(f"{v:.1f}" for v in x["f1_at"].values())
         print(f"{x['segmenter']:<11} {x['frames']:<10} {x['found']:>5}/{x['true']:<4} {x['edit']:>6.1f} {f1:>16} "
-              f"{x['precision']:>5.1f}/{x['recall']:<5.1f} {x['ms']:>6.1f}")
+              f"{x['precision']:>5.1f}/{x['recall']:<5.1f} {x['ms']:>6.1f}  {', '.join(x['dropped_events']) or '-'}")
     if args.json:
         write_json(args.json, {"path": args.path, "surgeons": args.surgeons, "mode": args.mode, "set": changes, "atoms": atoms, "rows": rows})
     return 0
