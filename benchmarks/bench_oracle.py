@@ -45,7 +45,7 @@ from bench_segmenters import parse_set, surgeons_subset
 
 from ringseg.evaluation.evaluate import evaluate
 from ringseg.evaluation.metrics import boundary_counts, true_boundaries
-from ringseg.identify.adaptive import jaw_transitions
+from ringseg.identify.adaptive import jaw_scales, signature_jaw_events
 from ringseg.identify.confirmed_events import confirm_events
 from ringseg.identify.features import segment_features
 from ringseg.identify.params import IdentifyParams
@@ -134,12 +134,11 @@ def boundary_errors(inputs: Inputs, found: list[TraceSegments], params: Identify
 def _trace_events(tr, ts: TraceSegments, params: IdentifyParams) -> list[tuple[float, int, bool]]:
     """(time s, slot, closing) of each jaw's events as ``anchors="jaw-only"`` finds them, by time."""
     seg = ts.segmentation
-    raw = tr.signature(allow_missing=True).values
+    sig = tr.signature(allow_missing=True)
     out = []
-    for slot, j in enumerate(range(7, raw.shape[1], 8)):
-        jaw = seg.filtered[:, j] * np.abs(raw[:, j]).max()  # back in rad, as segmentation scales it
-        times, closing = jaw_transitions(seg.time, jaw, params.segmentation.min_spacing_s)
-        out.extend((float(x), slot, bool(c)) for x, c in zip(times, closing))
+    for j, times, kinds in signature_jaw_events(seg.time, seg.filtered, jaw_scales(sig.values), sig.arms,
+                                                params.segmentation.min_spacing_s):
+        out.extend((float(x), j // 8, k.endswith("closes")) for x, k in zip(times, kinds))
     return sorted(out)
 
 

@@ -7,7 +7,7 @@ import numpy as np
 
 from ringseg.core.model import Signature
 from ringseg.fluents.kinematic import lowpass
-from ringseg.identify.adaptive import jaw_events
+from ringseg.identify.adaptive import jaw_transitions
 from ringseg.identify.params import IdentifyParams
 from ringseg.identify.segmentation import SegmentationParams, segment_signature
 
@@ -48,6 +48,11 @@ def jaw_signature(times: list[tuple[float, float]]) -> Signature:
     v = sig.values.copy()
     v[:, 15] = jaw
     return Signature(sig.time, v, sig.arms)
+
+
+def jaw_events(time: np.ndarray, jaws: list[np.ndarray], min_dwell_s: float = 0.0) -> np.ndarray:
+    """Sorted times (s) where any of ``jaws`` (low-passed, rad) closes or opens."""
+    return np.sort(np.concatenate([jaw_transitions(time, jaw, min_dwell_s)[0] for jaw in jaws]))
 
 
 def events_of(sig: Signature) -> np.ndarray:

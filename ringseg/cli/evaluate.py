@@ -6,11 +6,7 @@ import argparse
 from pathlib import Path
 
 from ringseg.cli.arguments import add_batch_arguments, add_overwrite
-from ringseg.cli.identify import (
-    add_identification_arguments,
-    params_from_args,
-    run_identification,
-)
+from ringseg.cli.identify import add_identification_arguments, params_from_args, run_identification
 from ringseg.cli.options import add_table_arguments, read_options
 
 
@@ -40,7 +36,6 @@ def run(args: argparse.Namespace) -> int:
     from ringseg.core.progress import progress
     from ringseg.evaluation.evaluate import evaluate, order_keys
     from ringseg.evaluation.tables import PAPER_TESTS, plot_results, print_tables
-    from ringseg.identify.confirmed_events import dropped_note
     from ringseg.identify.pipeline import class_list, identify_authors
     from ringseg.io.authors import read_authors_segments
     from ringseg.io.inputs import RECORDING_KINDS, dataset_name, input_kind, load_inputs
@@ -89,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
     if kind == "jigsaws" and args.paper is None:
         paper = None
     print(print_tables(result, None if paper == "none" else paper), end="")
-    for note in notes + [n for n in [dropped_note(ident.params)] if n]:
+    for note in notes:
         print(note if note.startswith("warning:") else f"note: {note}")
     print(f"note: {result['labels_used']}")
     if (note := frames_note(sources)) is not None:

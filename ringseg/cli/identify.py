@@ -119,7 +119,9 @@ def mode_and_notes(args: argparse.Namespace, params: IdentifyParams, labelled: b
 def run_identification(args: argparse.Namespace, inputs, params: IdentifyParams, sources, on_trace=None):
     """Identify ``inputs`` (with their fluent ``sources``) for ``identify``/``evaluate``: with the seeds of
     ``--reference PATH`` when given, unsupervised when nothing is labelled and no mode was asked for.
-    Returns the identification, the reference's recording names and the notes to print."""
+    Returns the identification, the reference's recording names and the notes to print (with the
+    jaw-event kinds the reference did not confirm)."""
+    from ringseg.identify.confirmed_events import dropped_note
     from ringseg.identify.pipeline import identify
     from ringseg.identify.reference import identify_with_reference
     from ringseg.io.inputs import Inputs
@@ -131,11 +133,12 @@ def run_identification(args: argparse.Namespace, inputs, params: IdentifyParams,
     params, notes = mode_and_notes(args, params, any(t.segments for t in inputs.traces), zip(sources, inputs.names),
                                    None if ref is None else ref.names)
     if ref is None:
-        return identify(inputs.traces, sources, params, inputs.names, on_trace=on_trace), [], notes
-    ref_sources = fluent_sources(Inputs("recordings", ref.traces, ref.names, [ref.path]), args.frames, args.scene)
-    ident = identify_with_reference(ref.traces, ref_sources, ref.names, inputs.traces, sources, inputs.names,
-                                    params, on_trace=on_trace, seeds_only=ref.seeds_only)
-    return ident, ref.names, notes
+        ident = identify(inputs.traces, sources, params, inputs.names, on_trace=on_trace)
+    else:
+        ref_sources = fluent_sources(Inputs("recordings", ref.traces, ref.names, [ref.path]), args.frames, args.scene)
+        ident = identify_with_reference(ref.traces, ref_sources, ref.names, inputs.traces, sources, inputs.names,
+                                        params, on_trace=on_trace, seeds_only=ref.seeds_only)
+    return ident, [] if ref is None else ref.names, notes + [n for n in [dropped_note(ident.params)] if n]
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -153,7 +156,6 @@ def run(args: argparse.Namespace) -> int:
     from ringseg.core.atomic import write_json
     from ringseg.core.output import check_output_file
     from ringseg.core.progress import progress
-    from ringseg.identify.confirmed_events import dropped_note
     from ringseg.identify.pipeline import executions, identify_authors
     from ringseg.io.authors import read_authors_segments
     from ringseg.io.inputs import RECORDING_KINDS, input_kind, load_inputs
@@ -195,7 +197,7 @@ def run(args: argparse.Namespace) -> int:
     apart = sorted({t.name for t in ident.traces if t.track})
     print(f"{n} segments in {n_rec} recording(s), mode {params.mode}, frames {args.frames} -> {args.out}"
           + (f"; segmented per arm (both arms at once): {', '.join(apart)}" if apart else ""))
-    for note in notes + [n for n in [dropped_note(ident.params)] if n]:
+    for note in notes:
         print(note if note.startswith("warning:") else "note: " + note)
     if params.mode == "prototype":
         print("note: " + out["labels_used"])

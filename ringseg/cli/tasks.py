@@ -50,6 +50,7 @@ def identify_recordings(args: argparse.Namespace, paths: list[str], params: Any,
     )
     from ringseg.cli.identify import mode_and_notes, reference_option
     from ringseg.cli.options import read_options
+    from ringseg.identify.confirmed_events import dropped_note
     from ringseg.identify.pipeline import identify_segments
     from ringseg.identify.reference import reference_params
     from ringseg.io.reference import read_reference
@@ -86,10 +87,12 @@ def identify_recordings(args: argparse.Namespace, paths: list[str], params: Any,
     params, notes = mode_and_notes(args, params, labelled, ((s.source, name) for s, name in ok),
                                    None if ref is None else ref.names)
     if ref is None:
-        return Identified(identify_segments(tracks, params), [], notes, sources, inputs)
-    ref_tracks = [t for s in done.results[:k] for t in s.traces]
-    return Identified(identify_segments(ref_tracks + tracks, reference_params(params, ref.seeds_only)), ref.names, notes, sources,
-                      inputs)
+        ident = identify_segments(tracks, params)
+    else:
+        ref_tracks = [t for s in done.results[:k] for t in s.traces]
+        ident = identify_segments(ref_tracks + tracks, reference_params(params, ref.seeds_only))
+    notes += [n for n in [dropped_note(ident.params)] if n]
+    return Identified(ident, [] if ref is None else ref.names, notes, sources, inputs)
 
 
 def _confirmed(params: Any, ref: Any, recs: list) -> Any:

@@ -1,11 +1,13 @@
 """Changepoint anchors read from the recording's own signals, for recordings without camera fluents.
 
-:func:`jaw_events`: the times each jaw closes or opens, by the hysteresis rule of
+:func:`jaw_transitions`: the times a jaw closes or opens, by the hysteresis rule of
 :func:`ringseg.fluents.kinematic.jaw_closed` on the recording's own jaw range (no constant of a
 task's). A grasp or a release is where a manipulation starts or ends, so with
 ``SegmentationParams.anchors="jaw-only"`` the events are the changepoints' candidates. With
 ``min_dwell_s``, a state the jaw leaves again sooner (a blip: closed and reopened, or opened and
 closed, within the shortest action) changes nothing that lasts, and both its events are dropped.
+:func:`signature_jaw_events` gives both jaws' events of a signature, each with its kind
+(:func:`event_kind`, ``"PSM2 closes"``).
 """
 
 from __future__ import annotations
@@ -34,13 +36,25 @@ def jaw_transitions(time: np.ndarray, jaw: np.ndarray, min_dwell_s: float = 0.0)
     return events, closing
 
 
-def jaw_events(time: np.ndarray, jaws: list[np.ndarray], min_dwell_s: float = 0.0) -> np.ndarray:
-    """Sorted times (s) where any of ``jaws`` ((n,) each, rad, low-passed) closes or opens, by
-    :func:`jaw_transitions` (``time``, ``min_dwell_s`` as there)."""
-    out = [jaw_transitions(time, jaw, min_dwell_s)[0] for jaw in jaws]
-    return np.sort(np.concatenate(out)) if out else np.zeros(0)
-
-
 def event_kind(arm: str, closing: bool) -> str:
     """The name of a kind of jaw event: ``"<arm> closes"`` or ``"<arm> opens"``."""
     return f"{arm} {'closes' if closing else 'opens'}"
+
+
+def jaw_scales(values: np.ndarray) -> list[float]:
+    """Each jaw column's (7, 15) max |value| (rad) of an (n, 16) signature's raw ``values``: what
+    :func:`ringseg.identify.signal.preprocess` divides the jaw by (NaN for a jaw the recording lacks)."""
+    return [float(np.abs(values[:, j]).max()) for j in range(7, values.shape[1], 8)]
+
+
+def signature_jaw_events(time: np.ndarray, filtered: np.ndarray, scales: list[float], arms: tuple[str, str],
+                         min_dwell_s: float) -> list[tuple[int, np.ndarray, list[str]]]:
+    """Each jaw's lasting events in the (n, 16) normalised, low-passed signature ``filtered``:
+    ``(column, (k,) times in s, their kinds)`` per jaw column, the jaw back in rad by its ``scales``
+    (:func:`jaw_scales`), found by :func:`jaw_transitions` with ``min_dwell_s``; a kind is
+    :func:`event_kind` of the column's arm in ``arms``."""
+    out = []
+    for j, m in zip(range(7, filtered.shape[1], 8), scales):
+        times, closing = jaw_transitions(time, filtered[:, j] * m, min_dwell_s)
+        out.append((j, times, [event_kind(arms[j // 8], bool(c)) for c in closing]))
+    return out

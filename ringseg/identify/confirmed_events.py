@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ringseg.core.model import Trace
-from ringseg.identify.adaptive import event_kind, jaw_transitions
+from ringseg.identify.adaptive import jaw_scales, signature_jaw_events
 from ringseg.identify.signal import preprocess
 
 if TYPE_CHECKING:
@@ -44,11 +44,8 @@ def event_hits(trace: Trace, params: SegmentationParams) -> dict[str, tuple[int,
     edges = np.array(sorted({x for s in trace.segments or () for x in (s.start, s.end)
                              if time[0] < x < time[-1]}), dtype=float)
     out: dict[str, tuple[int, int]] = {}
-    for j in range(7, sig.values.shape[1], 8):
-        jaw = filtered[:, j] * np.abs(sig.values[:, j]).max()  # back in rad, as segmentation scales it
-        times, closing = jaw_transitions(time, jaw, params.min_spacing_s)
-        for t, c in zip(times, closing):
-            kind = event_kind(sig.arms[j // 8], bool(c))
+    for _, times, kinds in signature_jaw_events(time, filtered, jaw_scales(sig.values), sig.arms, params.min_spacing_s):
+        for t, kind in zip(times, kinds):
             hit = bool(len(edges)) and float(np.min(np.abs(edges - t))) <= params.min_spacing_s / 2
             n, h = out.get(kind, (0, 0))
             out[kind] = (n + 1, h + int(hit))

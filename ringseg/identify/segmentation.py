@@ -29,9 +29,8 @@ import numpy as np
 
 from ringseg.core.errors import ParameterError
 from ringseg.core.model import Signature
-from ringseg.identify.adaptive import event_kind, jaw_transitions
+from ringseg.identify.adaptive import jaw_scales, signature_jaw_events
 from ringseg.identify.merge import merge_similar
-from ringseg.identify.peer import ruptures_changepoints
 from ringseg.identify.peaks import (
     PLACEMENTS,
     feature_peaks,
@@ -40,6 +39,7 @@ from ringseg.identify.peaks import (
     placement_velocity,
     union_peaks,
 )
+from ringseg.identify.peer import ruptures_changepoints
 from ringseg.identify.signal import (
     LONG_SAMPLES,
     active_features,
@@ -119,7 +119,7 @@ class SegmentationParams:
             than the recording's median within-segment spread (:data:`MERGES`,
             :mod:`ringseg.identify.merge`); ``"off"`` by default.
         anchors: :data:`ANCHORS`; ``"jaw-only"``: where the jaws give an event
-            (:func:`ringseg.identify.adaptive.jaw_events`), the events are the only candidates (the
+            (:func:`ringseg.identify.adaptive.signature_jaw_events`), the events are the only candidates (the
             kinematic fluents change only there), less the blips: a jaw state left again within
             ``min_spacing_s`` (the shortest action) drops both its events; a trace without an event
             keeps Algorithm 1's candidates. ``IdentifyParams.for_inputs`` sets it where no camera
@@ -291,7 +291,7 @@ def segment_signature(signature: Signature, fluents_at: FluentSource | None = No
     params = params or SegmentationParams()
     params.check()
     time = np.asarray(signature.time, dtype=float)
-    speeds, jaw_scales, values_normalised, scales = _raw_reads(time, signature.values, params, speeds)
+    speeds, jaws_rad, values_normalised, scales = _raw_reads(time, signature.values, params, speeds)
     filtered = preprocess(time, signature.values, params, overwrite)  # with overwrite, over the values just read
     active = active_features(filtered, signature.values, params, scales)
     if len(time) > LONG_SAMPLES:
@@ -302,12 +302,13 @@ def segment_signature(signature: Signature, fluents_at: FluentSource | None = No
     idx, strength = union_peaks(placed)
     cand = time[idx]
     if params.anchors == "jaw-only":
-        jaws = range(7, filtered.shape[1], 8)  # the low-passed jaws back in rad (preprocess divides by max |jaw|)
-        per_jaw = [_kept_events(time, filtered[:, j] * m, signature.arms[j // 8], params) for j, m in zip(jaws, jaw_scales)]
-        events = np.sort(np.concatenate(per_jaw)) if per_jaw else np.zeros(0)
+        per_jaw = [(j, times[np.array([k not in params.dropped_events for k in kinds], dtype=bool)])
+                   for j, times, kinds in signature_jaw_events(time, filtered, jaws_rad, signature.arms,
+                                                               params.min_spacing_s) if len(times)]
+        events = np.sort(np.concatenate([e for _, e in per_jaw])) if per_jaw else np.zeros(0)
         if len(events):  # the jaws' events cut the trace: each is placed at its jaw's column
             cand, strength = events, np.ones(len(events))
-            placed = [(j, np.searchsorted(time, e), np.ones(len(e))) for j, e in zip(jaws, per_jaw) if len(e)]
+            placed = [(j, np.searchsorted(time, e), np.ones(len(e))) for j, e in per_jaw if len(e)]
     spaced = space_candidates(cand, float(time[0]), float(time[-1]), params, strength)
     if params.segmenter == "ruptures":
         spaced = ruptures_changepoints(time, values_normalised, filtered, active, params.min_spacing_s)
@@ -328,15 +329,6 @@ def segment_signature(signature: Signature, fluents_at: FluentSource | None = No
                         speeds=speeds, placed=placed)
 
 
-def _kept_events(time: np.ndarray, jaw: np.ndarray, arm: str, params: SegmentationParams) -> np.ndarray:
-    """The times (s) of ``arm``'s jaw events (``jaw``: (n,) rad, low-passed) that cut the trace:
-    its lasting closings and openings (:func:`ringseg.identify.adaptive.jaw_transitions`, blips of
-    under ``min_spacing_s`` dropped), less those of ``params.dropped_events``' kinds."""
-    times, closing = jaw_transitions(time, jaw, params.min_spacing_s)
-    keep = [event_kind(arm, bool(c)) not in params.dropped_events for c in closing]
-    return times[np.asarray(keep, dtype=bool)] if len(times) else times
-
-
 def _raw_reads(time: np.ndarray, values: np.ndarray, params: SegmentationParams,
                speeds: np.ndarray | None) -> tuple:
     """What segmentation reads of the (n, 16) signature ``values`` besides their low-pass:
@@ -349,11 +341,10 @@ def _raw_reads(time: np.ndarray, values: np.ndarray, params: SegmentationParams,
         speeds = None
     elif speeds is None:
         speeds = tool_speeds(time, values, params.cutoff_hz, params.filter_order)
-    jaws = range(7, values.shape[1], 8) if params.anchors == "jaw-only" else ()
-    jaw_scales = [np.abs(values[:, j]).max() for j in jaws]
+    scales_jaw = jaw_scales(values) if params.anchors == "jaw-only" else []
     values_normalised = normalised(values) if params.segmenter == "ruptures" else None
     scales = column_scales(values) if len(time) > LONG_SAMPLES else None
-    return speeds, jaw_scales, values_normalised, scales
+    return speeds, scales_jaw, values_normalised, scales
 
 
 def _long_peaks(time: np.ndarray, filtered: np.ndarray, active: np.ndarray, speeds: np.ndarray | None,
